@@ -1,0 +1,40 @@
+"""coopdyn: kinematics, dynamics and simulation of co-operating arms on a mobile base.
+
+Implements the unified model of Swain, Morris and Zalzal, "Kinematics and dynamics of
+co-operating manipulators on a mobile base": several arms on a free-floating,
+free-flying or fixed base, rigidly holding one common payload.
+
+>>> import coopdyn as cd
+>>> system = cd.examples.load("dual_arm_servicer")
+"""
+
+from coopdyn import examples
+from coopdyn.kinematics import (
+    ClosureError,
+    Kinematics,
+    base_twist_from_momentum,
+    close_chain,
+    constraint_jacobian,
+    ee_jacobians,
+    ee_twists,
+    forward_kinematics,
+    generalized_jacobian,
+    kinetic_energy,
+    link_velocities,
+    momentum,
+    momentum_matrix,
+    payload_twist,
+    project_velocity,
+)
+from coopdyn.model import ModelError, System, load_system
+from coopdyn.state import State
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ClosureError", "Kinematics", "ModelError", "State", "System", "__version__",
+    "base_twist_from_momentum", "close_chain", "constraint_jacobian", "ee_jacobians",
+    "ee_twists", "examples", "forward_kinematics", "generalized_jacobian", "kinetic_energy",
+    "link_velocities", "load_system", "momentum", "momentum_matrix", "payload_twist",
+    "project_velocity",
+]

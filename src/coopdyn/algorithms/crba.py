@@ -1,0 +1,87 @@
+"""Composite-rigid-body algorithm: the joint-space inertia ``H`` of the tree (RBDA Table 6.2).
+
+Generalized velocity order is ``[V_b; q̇]`` for a floating base (``V_b`` in body frame,
+as DESIGN.md) and ``q̇`` for a fixed base. The payload is not part of the tree.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coopdyn._jit import jit
+from coopdyn.model.compiled import REVOLUTE
+from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_to_parent_add
+from coopdyn.spatial.motion import force_transform_transpose_into
+
+
+@jit
+def composite_inertias(bodies, system, E, r):
+    """Composite inertias ``I^c`` in body coordinates, as ``(m, h, Ī)`` triples.
+
+    Returns ``(m (n+1,), h (n+1,3), Ibar (n+1,3,3))``; entry ``n`` is the whole tree about
+    the base origin in base coordinates (zero mass for a fixed base).
+    """
+    n = bodies.shape[0]
+    s = system[0]
+    m = np.zeros(n + 1)
+    h = np.zeros((n + 1, 3))
+    Ib = np.zeros((n + 1, 3, 3))
+    for i in range(n):
+        m[i] = bodies[i].mass
+        h[i] = bodies[i].h
+        Ib[i] = bodies[i].Ibar
+    if not s.fixed_base:
+        m[n] = s.base_mass
+        h[n] = s.base_h
+        Ib[n] = s.base_Ibar
+    for i in range(n - 1, -1, -1):
+        p = bodies[i].parent
+        t = n if p < 0 else p
+        m[t] += m[i]
+        rigid_inertia_to_parent_add(m[i], h[i], Ib[i], E[i], r[i], h[t], Ib[t])
+    return m, h, Ib
+
+
+@jit
+def joint_force(joint_type, axis, f):
+    """``Sᵀ f``: the joint's share of a body-frame force (6,)."""
+    o = 0 if joint_type == REVOLUTE else 3
+    return axis[0] * f[o] + axis[1] * f[o + 1] + axis[2] * f[o + 2]
+
+
+@jit
+def crba(bodies, system, E, r):
+    """Joint-space inertia ``H`` (nv, nv), ``nv = 6 + n`` (floating) or ``n`` (fixed)."""
+    n = bodies.shape[0]
+    nb = 0 if system[0].fixed_base else 6
+    m, h, Ib = composite_inertias(bodies, system, E, r)
+    H = np.zeros((nb + n, nb + n))
+    S = np.empty(6)
+    F = np.empty(6)
+    G = np.empty(6)
+    for i in range(n):
+        b = bodies[i]
+        S[:] = 0.0
+        o = 0 if b.joint_type == REVOLUTE else 3
+        S[o:o + 3] = b.axis
+        rigid_inertia_apply_into(m[i], h[i], Ib[i], S, F)          # F = I^c_i S_i
+        H[nb + i, nb + i] = joint_force(b.joint_type, b.axis, F)
+        j = i
+        while True:
+            force_transform_transpose_into(E[j], r[j], F, G)        # F = X_jᵀ F
+            F[:] = G
+            j = bodies[j].parent
+            if j < 0:
+                break
+            H[nb + i, nb + j] = joint_force(bodies[j].joint_type, bodies[j].axis, F)
+            H[nb + j, nb + i] = H[nb + i, nb + j]
+        if nb:
+            H[nb + i, :6] = F
+            H[:6, nb + i] = F
+    if nb:
+        S[:] = 0.0
+        for c in range(6):
+            S[c] = 1.0
+            rigid_inertia_apply_into(m[n], h[n], Ib[n], S, H[:6, c])
+            S[c] = 0.0
+    return H

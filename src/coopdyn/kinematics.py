@@ -1,0 +1,325 @@
+"""Public kinematics: poses, twists, Jacobians, momentum, generalized Jacobian, closure.
+
+Paper Eq. 1–7. Every function checks its inputs once, calls the compiled kernels of
+:mod:`coopdyn.algorithms`, and returns plain arrays or frozen results. Frames and units
+follow DESIGN.md: EE twists are world-frame ``[ω; v_e]``, the base twist is body-frame,
+momentum is ``[L about the world origin; p]`` in the world frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from coopdyn.algorithms import closure as _closure
+from coopdyn.algorithms import kinematics as _kin
+from coopdyn.algorithms import momentum as _mom
+from coopdyn.algorithms import payload as _pay
+from coopdyn.spatial import homogeneous
+from coopdyn.state import State, check_state
+
+_NO_XI = np.zeros((0, 6))
+
+
+class ClosureError(RuntimeError):
+    """The grasp loops could not be closed (or held closed)."""
+
+
+@dataclass(frozen=True, eq=False)
+class _Frames:
+    """Kernel frames at one state (internal)."""
+
+    E: np.ndarray
+    r: np.ndarray
+    Rw: np.ndarray
+    pw: np.ndarray
+    ee_R: np.ndarray
+    ee_p: np.ndarray
+    Rb: np.ndarray
+    pb: np.ndarray
+
+
+def _frames(system, state: State) -> _Frames:
+    check_state(system, state)
+    m = system.model
+    Rb = state.base_rotation
+    pb = np.ascontiguousarray(state.base_position)
+    return _Frames(*_kin.forward_kinematics(m.bodies, m.arms, state.q, Rb, pb), Rb, pb)
+
+
+def _prescribed(system, prescribed_motion) -> np.ndarray:
+    if prescribed_motion is None:
+        return _NO_XI
+    xi = np.ascontiguousarray(prescribed_motion, dtype=np.float64)
+    if xi.shape != (system.n_joints, 6):
+        raise ValueError(f"prescribed_motion must have shape ({system.n_joints}, 6), got {xi.shape}")
+    if not np.all(np.isfinite(xi)):
+        raise ValueError("prescribed_motion contains NaN or infinite values")
+    return xi
+
+
+@dataclass(frozen=True, eq=False)
+class Kinematics:
+    """Poses at one state, all in the world frame (m).
+
+    base_pose : (4, 4). link_poses : (n, 4, 4) link frames. ee_poses : (m, 4, 4)
+    end-effector frames. payload_pose : (4, 4) payload frame (origin at its COM), from
+    arm 0's end-effector and grasp; None without a payload. closure_error : (m, 6) per arm
+    ``[log(R_g R_eᵀ); p_g − p_e]`` (rad, m, world), where ``(R_g, p_g)`` is the pose its grasp
+    implies; zero for arm 0 and without a payload.
+    """
+
+    base_pose: np.ndarray
+    link_poses: np.ndarray
+    ee_poses: np.ndarray
+    payload_pose: np.ndarray | None
+    closure_error: np.ndarray
+
+
+def _poses(R, p) -> np.ndarray:
+    T = np.zeros((R.shape[0], 4, 4))
+    T[:, :3, :3] = R
+    T[:, :3, 3] = p
+    T[:, 3, 3] = 1.0
+    return T
+
+
+def forward_kinematics(system, state: State) -> Kinematics:
+    """Poses of the base, every link, every end-effector and the payload (Eq. 1)."""
+    f = _frames(system, state)
+    closure = np.zeros((system.n_arms, 6))
+    payload = None
+    if system.has_payload:
+        R_o, p_o = _pay.payload_pose(system.model.arms, f.ee_R, f.ee_p)
+        _pay.closure_errors_into(system.model.arms, f.ee_R, f.ee_p, R_o, p_o, closure)
+        payload = homogeneous(R_o, p_o)
+    return Kinematics(base_pose=homogeneous(f.Rb, f.pb), link_poses=_poses(f.Rw, f.pw),
+                      ee_poses=_poses(f.ee_R, f.ee_p), payload_pose=payload,
+                      closure_error=closure)
+
+
+def _velocities(system, state, f: _Frames, xi) -> np.ndarray:
+    v = np.empty((system.n_joints, 6))
+    _kin.body_velocities_into(system.model.bodies, f.E, f.r, np.ascontiguousarray(state.base_twist),
+                              state.qd, xi, v)
+    return v
+
+
+def link_velocities(system, state: State, *, prescribed_motion=None) -> np.ndarray:
+    """Spatial velocity of every link (Eq. 1–2): (n, 6) ``[ω; v_o]`` in link-frame coordinates.
+
+    prescribed_motion : (n, 6), optional. The paper's ``ξ``: joint motion not described by
+        ``Φ q̇`` (a prescribed or rheonomic joint), body-frame ``[ω; v]`` of joint k.
+    """
+    f = _frames(system, state)
+    return _velocities(system, state, f, _prescribed(system, prescribed_motion))
+
+
+def _ee_twists(system, state, f, xi) -> np.ndarray:
+    V = np.empty((system.n_arms, 6))
+    _kin.ee_twists_into(system.model.arms, f.Rw, _velocities(system, state, f, xi), V)
+    return V
+
+
+def ee_twists(system, state: State, *, prescribed_motion=None) -> np.ndarray:
+    """End-effector twists (Eq. 3–4): (m, 6) ``[ω; v_e]``, world frame, rad/s and m/s.
+
+    ``v_e`` is the velocity of the EE-frame origin. ``prescribed_motion`` as in
+    :func:`link_velocities`.
+    """
+    f = _frames(system, state)
+    return _ee_twists(system, state, f, _prescribed(system, prescribed_motion))
+
+
+def _jacobians(system, f: _Frames):
+    m = system.model
+    Jb = np.empty((6 * m.n_arms, 6))
+    Jq = np.empty((6 * m.n_arms, m.n_joints))
+    _kin.ee_jacobians_into(m.bodies, m.arms, f.Rb, f.pb, f.Rw, f.pw, f.ee_p, Jb, Jq)
+    return Jb, Jq
+
+
+def ee_jacobians(system, state: State) -> tuple[np.ndarray, np.ndarray]:
+    """End-effector Jacobians (Eq. 3–4), world frame, at each EE origin.
+
+    Returns ``(Jb, Jq)``: Jb (6m, 6) for the base twist (body frame) and Jq (6m, n) for
+    ``q̇``, so that ``ee_twists(...).ravel() == Jb @ base_twist + Jq @ qd``.
+    """
+    return _jacobians(system, _frames(system, state))
+
+
+def _require_payload(system, what: str) -> None:
+    if not system.has_payload:
+        raise ValueError(f"{what} needs a payload, and {system.name!r} has none")
+
+
+def payload_twist(system, state: State, *, prescribed_motion=None) -> np.ndarray:
+    """Payload twist (6,) ``[ω; v_com]``, world frame, from arm 0's end-effector."""
+    _require_payload(system, "payload_twist")
+    f = _frames(system, state)
+    V = _ee_twists(system, state, f, _prescribed(system, prescribed_motion))
+    R_o, p_o = _pay.payload_pose(system.model.arms, f.ee_R, f.ee_p)
+    return _pay.payload_twist(V[0], f.ee_p[0], p_o)
+
+
+def _momentum_matrix(system, f: _Frames):
+    m = system.model
+    R_o, p_o = _pay.payload_pose(m.arms, f.ee_R, f.ee_p) if m.has_payload else (np.eye(3), np.zeros(3))
+    return _mom.momentum_matrix(m.bodies, m.arms, m.system, f.Rb, f.pb, f.Rw, f.pw, R_o, p_o)
+
+
+def momentum_matrix(system, state: State) -> tuple[np.ndarray, np.ndarray]:
+    """Momentum matrices (Eq. 5): ``momentum == A_b @ base_twist + A_q @ qd``.
+
+    Returns ``(A_b (6, 6), A_q (6, n))``, world frame about the world origin; the payload
+    moves with arm 0's end-effector.
+    """
+    A = _momentum_matrix(system, _frames(system, state))[0]
+    return A[:, :6].copy(), A[:, 6:].copy()
+
+
+def momentum(system, state: State, *, prescribed_motion=None) -> np.ndarray:
+    """Total momentum (Eq. 5): (6,) ``[L; p]``, world frame, ``L`` about the world origin.
+
+    Base, links and payload (moving with arm 0). Units N·m·s and N·s.
+    """
+    f = _frames(system, state)
+    A, mc, hc, Ic = _momentum_matrix(system, f)
+    nu = np.concatenate([state.base_twist, state.qd])
+    P = A @ nu
+    xi = _prescribed(system, prescribed_motion)
+    if xi.shape[0]:
+        P += _mom.prescribed_momentum(system.model.bodies, f.Rw, f.pw, mc, hc, Ic, xi)
+    return P
+
+
+def kinetic_energy(system, state: State) -> float:
+    """Kinetic energy (J) of base, links and payload (moving with arm 0)."""
+    f = _frames(system, state)
+    m = system.model
+    v = _velocities(system, state, f, _NO_XI)
+    Vo = np.zeros(6)
+    Io = np.eye(3)
+    if m.has_payload:
+        V = np.empty((m.n_arms, 6))
+        _kin.ee_twists_into(m.arms, f.Rw, v, V)
+        R_o, p_o = _pay.payload_pose(m.arms, f.ee_R, f.ee_p)
+        Vo = _pay.payload_twist(V[0], f.ee_p[0], p_o)
+        Io = _pay.payload_world_inertia(m.system, R_o)
+    return float(_mom.kinetic_energy(m.bodies, m.system, np.ascontiguousarray(state.base_twist),
+                                     v, Vo, Io))
+
+
+def base_twist_from_momentum(system, state: State, momentum=None, *,
+                             prescribed_motion=None) -> np.ndarray:
+    """The base twist (6,), body frame, that a total momentum implies (Eq. 6, slip 7).
+
+    ``V_b = A_b⁻¹ (P₀ − A_q q̇ − P_ξ)``. momentum : (6,) ``P₀``, world frame about the
+    origin (default zero, the free-floating case of Eq. 6). ``state.base_twist`` is ignored.
+    """
+    if system.fixed_base:
+        raise ValueError("a fixed base has no momentum-determined twist")
+    f = _frames(system, state)
+    A, mc, hc, Ic = _momentum_matrix(system, f)
+    P0 = np.zeros(6) if momentum is None else np.asarray(momentum, float).reshape(6)
+    rhs = P0 - A[:, 6:] @ state.qd
+    xi = _prescribed(system, prescribed_motion)
+    if xi.shape[0]:
+        rhs -= _mom.prescribed_momentum(system.model.bodies, f.Rw, f.pw, mc, hc, Ic, xi)
+    return np.linalg.solve(A[:, :6], rhs)
+
+
+def generalized_jacobian(system, state: State) -> np.ndarray:
+    """Generalized Jacobian ``J*`` (6m, n) of Eq. 6–7, world frame.
+
+    At zero total momentum, ``ee_twists == (J* @ qd).reshape(m, 6)``:
+    ``J* = J_q + J_b J_r`` with ``J_r = −A_b⁻¹ A_q`` (payload included). For a fixed base,
+    ``J* = J_q``.
+    """
+    f = _frames(system, state)
+    Jb, Jq = _jacobians(system, f)
+    if system.fixed_base:
+        return Jq
+    A = _momentum_matrix(system, f)[0]
+    Jr = -np.linalg.solve(A[:, :6], A[:, 6:])
+    return Jq + Jb @ Jr
+
+
+def constraint_jacobian(system, state: State) -> np.ndarray:
+    """Loop-closure Jacobian ``G`` (6(m−1), nv): ``G [V_b; q̇] = 0`` for closure-consistent rates.
+
+    Row block ``j−1`` is the twist of EE ``j`` relative to the payload material point at
+    its origin, world frame. Columns: base twist (floating base only), then ``q̇``.
+    """
+    _require_payload(system, "constraint_jacobian")
+    f = _frames(system, state)
+    m = system.model
+    return _closure.constraint_jacobian(m.bodies, m.arms, m.system, f.Rb, f.pb, f.Rw, f.pw, f.ee_p)
+
+
+def _closes_trivially(system) -> bool:
+    return not system.has_payload or system.n_arms == 1
+
+
+def close_chain(system, state: State, *, move_first_arm: bool = False, tol: float = 1e-12,
+                max_iterations: int = 100) -> State:
+    """Close every grasp loop by damped Newton iteration on the joints.
+
+    Arm 0 fixes the payload pose; the other arms' joints move to the least change that
+    closes their grasps. With ``move_first_arm`` arm 0 moves too (needed when arms have
+    fewer than six joints). The base pose and all rates are kept.
+
+    Raises :class:`ClosureError` if the largest closure error stays above ``tol``
+    (rad or m) — e.g. when the guess is too far or a grasp is out of reach.
+    """
+    check_state(system, state)
+    if _closes_trivially(system):
+        return state
+    m = system.model
+    nb = 0 if m.fixed_base else 6
+    Winv = np.eye(nb + m.n_joints)
+    Winv[:nb, :nb] = 0.0
+    if not move_first_arm:
+        s = m.arm_slice(0)
+        Winv[nb + s.start:nb + s.stop, nb + s.start:nb + s.stop] = 0.0
+    q, Rb, pb, err, it = _closure.close_chain_newton(
+        m.bodies, m.arms, m.system, state.q, state.base_rotation,
+        np.ascontiguousarray(state.base_position), Winv, tol, max_iterations)
+    if not err <= tol:
+        raise ClosureError(f"close_chain: the grasps did not close (largest closure error "
+                           f"{err:.3g} after {it} iterations, tolerance {tol:.3g}); start nearer "
+                           f"a closed configuration{'' if move_first_arm else ' or pass move_first_arm=True'}")
+    return state.replace(q=q)
+
+
+def project_velocity(system, state: State, *, metric: str = "kinetic") -> State:
+    """The nearest closure-consistent rates: ``G [V_b; q̇] = 0``.
+
+    metric : ``"kinetic"`` (default) minimises the kinetic energy of the change, which
+        keeps the total momentum unchanged; ``"euclidean"`` minimises ``‖Δ[V_b; q̇]‖``.
+    Returns a state with projected ``base_twist`` and ``qd``.
+    """
+    check_state(system, state)
+    if _closes_trivially(system):
+        return state
+    f = _frames(system, state)
+    m = system.model
+    nb = 0 if m.fixed_base else 6
+    G = _closure.constraint_jacobian(m.bodies, m.arms, m.system, f.Rb, f.pb, f.Rw, f.pw, f.ee_p)
+    if metric == "kinetic":
+        Winv = np.linalg.inv(_closure.kinetic_metric(m.bodies, m.arms, m.system, f.E, f.r, f.Rb,
+                                                     f.pb, f.Rw, f.pw, f.ee_R, f.ee_p))
+    elif metric == "euclidean":
+        Winv = np.eye(nb + m.n_joints)
+    else:
+        raise ValueError(f"metric must be 'kinetic' or 'euclidean', got {metric!r}")
+    nu = np.concatenate([state.base_twist[:nb], state.qd])
+    nu = _closure.project_velocity_kernel(G, Winv, nu, 1e-12)
+    return state.replace(base_twist=nu[:6] if nb else state.base_twist, qd=nu[nb:])
+
+
+__all__ = ["ClosureError", "Kinematics", "base_twist_from_momentum", "close_chain",
+           "constraint_jacobian", "ee_jacobians", "ee_twists", "forward_kinematics",
+           "generalized_jacobian", "kinetic_energy", "link_velocities", "momentum",
+           "momentum_matrix", "payload_twist", "project_velocity"]

@@ -1,0 +1,127 @@
+"""The compiled model: a flat, immutable array form of a system that the kernels read.
+
+Modelled on Pinocchio's ``Model`` and MuJoCo's ``mjModel``. The system is a tree: a base
+(index −1) and ``n`` moving bodies, each moved by one joint. Every joint has a placement in
+its parent body frame and an axis, so DH and URDF arms compile into the same form. The
+bodies are numbered arm by arm in file order, base to tip, and body ``i`` is moved by joint
+variable ``q[i]``.
+
+Three NumPy structured arrays hold everything a kernel needs, so a kernel takes three
+arguments for the whole model:
+
+``bodies`` (n,) of :data:`BODY_DTYPE`
+    per body: parent index, joint type, joint placement in the parent at ``q = 0``,
+    joint axis (body frame), inertia about the body origin ``(m, h, Ī)``, limits.
+``arms`` (m,) of :data:`ARM_DTYPE`
+    per arm: first and last body, tool (EE) frame in the last body, grasp (EE frame in
+    the payload frame).
+``system`` (1,) of :data:`SYSTEM_DTYPE`
+    base (fixed flag, inertia about the base origin), payload inertia, gravity.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+REVOLUTE = 0
+PRISMATIC = 1
+
+BODY_DTYPE = np.dtype([
+    ("parent", np.int64),               # parent body index; −1 is the base
+    ("joint_type", np.int64),           # REVOLUTE or PRISMATIC
+    ("arm", np.int64),                  # index of the arm the body belongs to
+    ("placement_R", np.float64, (3, 3)),  # joint frame in the parent frame at q = 0
+    ("placement_p", np.float64, (3,)),    # m, parent frame
+    ("axis", np.float64, (3,)),         # unit joint axis, body frame
+    ("mass", np.float64),               # kg
+    ("h", np.float64, (3,)),            # first moment m·c, kg·m, body frame
+    ("Ibar", np.float64, (3, 3)),       # rotational inertia about the body origin, kg·m²
+    ("lower", np.float64),              # position limits, rad or m (±inf if none)
+    ("upper", np.float64),
+    ("velocity_limit", np.float64),     # rad/s or m/s (inf if none)
+    ("effort_limit", np.float64),       # N·m or N (inf if none)
+], align=True)
+
+ARM_DTYPE = np.dtype([
+    ("first", np.int64),                # first body of the arm
+    ("last", np.int64),                 # last body: carries the end-effector
+    ("tool_R", np.float64, (3, 3)),     # EE frame in the last body frame
+    ("tool_p", np.float64, (3,)),
+    ("grasp_R", np.float64, (3, 3)),    # EE frame in the payload frame
+    ("grasp_p", np.float64, (3,)),
+], align=True)
+
+SYSTEM_DTYPE = np.dtype([
+    ("fixed_base", np.bool_),
+    ("base_mass", np.float64),          # kg (0 for a fixed base)
+    ("base_h", np.float64, (3,)),       # kg·m, base frame
+    ("base_Ibar", np.float64, (3, 3)),  # about the base origin, kg·m², base axes
+    ("has_payload", np.bool_),
+    ("payload_mass", np.float64),       # kg
+    ("payload_inertia", np.float64, (3, 3)),  # about its COM, payload axes, kg·m²
+    ("gravity", np.float64, (3,)),      # world frame, m/s²
+], align=True)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Model:
+    """Compiled, immutable arrays of a system; built by :func:`coopdyn.model.compile_model`."""
+
+    bodies: np.ndarray
+    arms: np.ndarray
+    system: np.ndarray
+    arm_names: tuple[str, ...]
+    joint_names: tuple[str, ...]
+    home: np.ndarray  # (n,) home joint positions, rad or m
+
+    def __post_init__(self):
+        for a in (self.bodies, self.arms, self.system, self.home):
+            _frozen(a)
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joint variables ``n`` (= number of moving bodies)."""
+        return int(self.bodies.shape[0])
+
+    @property
+    def n_arms(self) -> int:
+        """Number of arms ``m``."""
+        return int(self.arms.shape[0])
+
+    @property
+    def fixed_base(self) -> bool:
+        """True when the base cannot move."""
+        return bool(self.system[0]["fixed_base"])
+
+    @property
+    def has_payload(self) -> bool:
+        """True when the arms hold a common payload."""
+        return bool(self.system[0]["has_payload"])
+
+    @property
+    def n_velocities(self) -> int:
+        """Size of the generalized velocity ``[V_b; q̇]``: ``n + 6``, or ``n`` for a fixed base."""
+        return self.n_joints + (0 if self.fixed_base else 6)
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """(3,) gravity in the world frame, m/s²."""
+        return self.system[0]["gravity"]
+
+    def arm_slice(self, arm: int) -> slice:
+        """Slice of arm ``arm``'s joints in ``q``."""
+        a = self.arms[arm]
+        return slice(int(a["first"]), int(a["last"]) + 1)
+
+    @property
+    def total_mass(self) -> float:
+        """Mass of base (0 if fixed), arms and payload, kg."""
+        s = self.system[0]
+        return float(s["base_mass"] + self.bodies["mass"].sum() + s["payload_mass"])

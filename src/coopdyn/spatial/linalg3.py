@@ -1,0 +1,43 @@
+"""Allocation-free 3-vector and 3×3 helpers for the kernels."""
+
+from __future__ import annotations
+
+from coopdyn._jit import jit
+
+
+@jit
+def matmul3_into(A, B, out):
+    """``out = A B`` for 3×3 matrices (``out`` must not alias ``A`` or ``B``)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@jit
+def matmul3_transpose_into(A, B, out):
+    """``out = (A B)ᵀ = Bᵀ Aᵀ`` for 3×3 matrices (``out`` must not alias ``A`` or ``B``)."""
+    for i in range(3):
+        for j in range(3):
+            out[j, i] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
+
+
+@jit
+def matvec3_add_into(A, x, scale, out):
+    """``out += scale · A x`` for a 3×3 ``A`` and 3-vector ``x``."""
+    for i in range(3):
+        out[i] += scale * (A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2])
+
+
+@jit
+def matTvec3_into(A, x, out):
+    """``out = Aᵀ x`` for a 3×3 ``A`` and 3-vector ``x``."""
+    for i in range(3):
+        out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
+
+
+@jit
+def cross3_add_into(a, b, scale, out):
+    """``out += scale · (a × b)`` for 3-vectors."""
+    out[0] += scale * (a[1] * b[2] - a[2] * b[1])
+    out[1] += scale * (a[2] * b[0] - a[0] * b[2])
+    out[2] += scale * (a[0] * b[1] - a[1] * b[0])

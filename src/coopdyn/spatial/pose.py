@@ -1,0 +1,65 @@
+"""Poses as 4×4 homogeneous matrices, the SE(3) exponential, and pose errors."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coopdyn._jit import jit
+from coopdyn.spatial.rotation import skew, so3_exp, so3_log
+
+
+@jit
+def homogeneous(R, p):
+    """4×4 pose from a rotation (3, 3) and a position (3,) in m."""
+    T = np.eye(4)
+    T[:3, :3] = R
+    T[:3, 3] = p
+    return T
+
+
+@jit
+def pose_inverse(T):
+    """Inverse of a 4×4 pose."""
+    Ti = np.eye(4)
+    for i in range(3):
+        for j in range(3):
+            Ti[i, j] = T[j, i]
+            Ti[i, 3] -= T[j, i] * T[j, 3]
+    return Ti
+
+
+@jit
+def pose_error(T, T_target):
+    """Error (6,) that moves pose ``T`` onto ``T_target``, both (4, 4) in one reference frame.
+
+    ``[log(R_target Rᵀ); p_target − p]``: rad and m, reference-frame coordinates, so that
+    the first-order correction is a world twist ``[ω; v]`` at the frame's origin.
+    """
+    e = np.empty(6)
+    R = np.ascontiguousarray(T[:3, :3])
+    R_target = np.ascontiguousarray(T_target[:3, :3])
+    e[:3] = so3_log(R_target @ R.T)
+    e[3:] = T_target[:3, 3] - T[:3, 3]
+    return e
+
+
+@jit
+def se3_exp(xi):
+    """Exponential of a twist ``[ω; v]`` (6,) in body coordinates → 4×4 pose increment.
+
+    ``exp([ω̃, v; 0, 0])`` with the left Jacobian ``V`` of SO(3) for the translation.
+    """
+    w = xi[:3]
+    v = xi[3:]
+    theta = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    W = skew(w)
+    if theta < 1e-6:
+        V = np.eye(3) + 0.5 * W + (W @ W) / 6.0
+    else:
+        a = (1.0 - np.cos(theta)) / (theta * theta)
+        b = (theta - np.sin(theta)) / (theta * theta * theta)
+        V = np.eye(3) + a * W + b * (W @ W)
+    T = np.eye(4)
+    T[:3, :3] = so3_exp(w)
+    T[:3, 3] = V @ v
+    return T

@@ -1,0 +1,160 @@
+"""Bad model input is rejected before any computation, naming the file and the field."""
+
+import copy
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+import coopdyn as cd
+
+GOOD = {
+    "name": "two arms",
+    "base": {"mass": 100.0, "inertia": {"ixx": 10, "iyy": 11, "izz": 12}},
+    "arms": [
+        {"name": "left", "links": [
+            {"joint": "revolute", "dh": {"d": 0.1}, "mass": 2.0,
+             "inertia": {"ixx": 0.1, "iyy": 0.1, "izz": 0.05}},
+            {"joint": "prismatic", "dh": {"alpha": 1.0, "a": 0.3}, "mass": 1.0,
+             "inertia": [[0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.05]]}]},
+        {"name": "right", "links": [
+            {"joint": "revolute", "dh": {"d": 0.1}, "mass": 2.0,
+             "inertia": {"ixx": 0.1, "iyy": 0.1, "izz": 0.05}}]},
+    ],
+    "payload": {"mass": 5.0, "inertia": {"ixx": 1, "iyy": 1, "izz": 1},
+                "grasps": [{"arm": "left"}, {"arm": "right", "xyz": [0, -0.4, 0]}]},
+}
+
+
+def variant(path, value):
+    d = copy.deepcopy(GOOD)
+    *head, last = path
+    target = d
+    for key in head:
+        target = target[key]
+    if value is KeyError:
+        del target[last]
+    else:
+        target[last] = value
+    return d
+
+
+def test_good_model_loads(tmp_path):
+    f = tmp_path / "good.yaml"
+    f.write_text(yaml.safe_dump(GOOD))
+    s = cd.load_system(f)
+    assert s.n_arms == 2 and s.n_joints == 3 and s.arm_names == ("left", "right")
+    assert s.joint_slice("left") == slice(0, 2) and s.joint_slice("right") == slice(2, 3)
+    j = tmp_path / "good.json"
+    j.write_text(json.dumps(GOOD))
+    assert cd.load_system(j).n_joints == 3
+    assert cd.System.from_dict(s.to_dict()).to_dict() == s.to_dict()
+
+
+CASES = [
+    ("link mass zero", ("arms", 0, "links", 1, "mass"), 0.0, "arms[0].links[1].mass", "positive"),
+    ("link mass negative", ("arms", 1, "links", 0, "mass"), -2.0, "arms[1].links[0].mass", "positive"),
+    ("base mass", ("base", "mass"), 0.0, "base.mass", "positive"),
+    ("payload mass", ("payload", "mass"), -5.0, "payload.mass", "positive"),
+    ("inertia not PD", ("arms", 0, "links", 0, "inertia"), {"ixx": 1, "iyy": 1, "izz": -1},
+     "arms[0].links[0].inertia", "positive definite"),
+    ("inertia triangle", ("arms", 0, "links", 0, "inertia"), {"ixx": 0.1, "iyy": 0.1, "izz": 0.5},
+     "arms[0].links[0].inertia", "triangle inequality"),
+    ("inertia asymmetric", ("arms", 0, "links", 1, "inertia"), [[1, 0.2, 0], [0, 1, 0], [0, 0, 1]],
+     "arms[0].links[1].inertia", "not symmetric"),
+    ("NaN", ("arms", 0, "links", 0, "dh", "a"), float("nan"), "arms[0].links[0].dh.a", "finite"),
+    ("infinite", ("base", "com"), [0, float("inf"), 0], "base.com[1]", "finite"),
+    ("unknown key", ("arms", 0, "links", 0, "colour"), "red", "arms[0].links[0].colour", "unknown key"),
+    ("unknown top key", ("payload", "shape"), "box", "payload.shape", "unknown key"),
+    ("unknown joint", ("arms", 0, "links", 0, "joint"), "helical", "arms[0].links[0].joint", "revolute"),
+    ("missing field", ("arms", 0, "links", 0, "mass"), KeyError, "arms[0].links[0].mass", "missing"),
+    ("duplicate arm", ("arms", 1, "name"), "left", "arms[1].name", "duplicate"),
+    ("grasp names no arm", ("payload", "grasps", 1, "arm"), "middle", "payload.grasps[1].arm", "names no arm"),
+    ("two grasps one arm", ("payload", "grasps", 1, "arm"), "left", "payload.grasps[1].arm", "already has a grasp"),
+    ("arm without grasp", ("payload", "grasps"), [{"arm": "left"}], "payload.grasps", "no grasp"),
+    ("floating base needs inertia", ("base", "inertia"), KeyError, "base.inertia", "needs an inertia"),
+    ("velocity limit", ("arms", 0, "links", 0, "limits"), {"velocity": -1.0}, "arms[0].links[0].limits.velocity", "positive"),
+    ("limits order", ("arms", 0, "links", 0, "limits"), {"lower": 1.0, "upper": -1.0}, "arms[0].links[0].limits", "below"),
+    ("home length", ("home",), {"left": [0.0]}, "home.left", "2 joints"),
+    ("home unknown arm", ("home",), {"middle": [0.0]}, "home.middle", "names no arm"),
+    ("no links", ("arms", 1, "links"), [], "arms[1].links", "at least one link"),
+]
+
+
+@pytest.mark.parametrize("label,path,value,field,words", CASES, ids=[c[0] for c in CASES])
+def test_rejected_with_file_and_field(tmp_path, label, path, value, field, words):
+    f = tmp_path / "model.yaml"
+    f.write_text(yaml.safe_dump(variant(path, value)))
+    with pytest.raises(cd.ModelError) as info:
+        cd.load_system(f)
+    err = info.value
+    assert err.source == str(f)
+    assert err.field == field, str(err)
+    assert words in err.problem, str(err)
+    line = str(err)
+    assert line.startswith(f"{f}: {field}: ") and "\n" not in line
+
+
+def test_dict_errors_have_field_paths():
+    with pytest.raises(cd.ModelError) as info:
+        cd.System.from_dict(variant(("arms", 0, "links", 0, "mass"), -1.0))
+    assert info.value.field == "arms[0].links[0].mass" and info.value.source is None
+
+
+def test_several_problems_are_counted(tmp_path):
+    d = variant(("base", "mass"), -1.0)
+    d["arms"][0]["links"][0]["mass"] = -1.0
+    with pytest.raises(cd.ModelError) as info:
+        cd.System.from_dict(d)
+    assert len(info.value.more) >= 1 and "more problem" in str(info.value)
+
+
+def test_file_problems(tmp_path):
+    with pytest.raises(cd.ModelError, match="cannot read"):
+        cd.load_system(tmp_path / "missing.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("base: {mass: [1, 2\n")
+    with pytest.raises(cd.ModelError, match="not valid YAML") as info:
+        cd.load_system(bad)
+    assert info.value.source == str(bad)
+    listy = tmp_path / "list.yaml"
+    listy.write_text("- 1\n- 2\n")
+    with pytest.raises(cd.ModelError, match="mapping"):
+        cd.load_system(listy)
+
+
+def test_yaml_nan_is_rejected(tmp_path):
+    f = tmp_path / "nan.yaml"
+    f.write_text(yaml.safe_dump(GOOD).replace("mass: 100.0", "mass: .nan"))
+    with pytest.raises(cd.ModelError) as info:
+        cd.load_system(f)
+    assert info.value.field == "base.mass"
+
+
+def test_direct_construction_is_checked():
+    from coopdyn.model import Inertia, Link, DH
+    with pytest.raises(cd.ModelError, match="positive definite"):
+        Inertia(ixx=1.0, iyy=1.0, izz=-1.0)
+    with pytest.raises(cd.ModelError, match="positive"):
+        Link(joint="revolute", dh=DH(), mass=0.0, inertia=Inertia(1, 1, 1))
+
+
+def test_compiled_model_is_immutable():
+    s = cd.System.from_dict(GOOD)
+    with pytest.raises(ValueError):
+        s.model.bodies["mass"][0] = 3.0
+    with pytest.raises(AttributeError):
+        s.model = None
+
+
+def test_state_checks():
+    s = cd.System.from_dict(GOOD)
+    with pytest.raises(ValueError, match="unit norm"):
+        cd.State(base_position=np.zeros(3), base_quaternion=[0, 0, 0, 2], base_twist=np.zeros(6),
+                 q=np.zeros(3), qd=np.zeros(3))
+    with pytest.raises(ValueError, match="NaN"):
+        cd.State.at_rest(s, q=[0.0, np.nan, 0.0])
+    with pytest.raises(ValueError, match="3 joints"):
+        cd.forward_kinematics(s, cd.State(base_position=np.zeros(3), base_quaternion=[0, 0, 0, 1],
+                                          base_twist=np.zeros(6), q=np.zeros(4), qd=np.zeros(4)))

@@ -1,0 +1,115 @@
+"""Spatial-algebra identities, property-based (hypothesis)."""
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+from scipy.linalg import expm
+from scipy.spatial.transform import Rotation
+
+from coopdyn import spatial as sp
+
+finite = st.floats(-3.0, 3.0, allow_nan=False)
+vec3 = st.tuples(finite, finite, finite).map(np.array)
+vec6 = st.tuples(*[finite] * 6).map(np.array)
+seeds = st.integers(0, 2**32 - 1)
+
+
+def rotation(seed):
+    return Rotation.random(random_state=seed).as_matrix()
+
+
+@given(seeds)
+def test_quaternion_round_trip(seed):
+    R = rotation(seed)
+    q = sp.rotation_to_quat(R)
+    assert abs(np.linalg.norm(q) - 1) < 1e-14 and q[3] >= 0
+    np.testing.assert_allclose(sp.quat_to_rotation(q), R, atol=1e-14)
+    np.testing.assert_allclose(abs(q @ Rotation.from_matrix(R).as_quat()), 1.0, atol=1e-14)
+
+
+@given(seeds, seeds)
+def test_quaternion_product_is_rotation_product(a, b):
+    Ra, Rb = rotation(a), rotation(b)
+    q = sp.quat_multiply(sp.rotation_to_quat(Ra), sp.rotation_to_quat(Rb))
+    np.testing.assert_allclose(sp.quat_to_rotation(q), Ra @ Rb, atol=1e-14)
+
+
+@given(vec3)
+def test_so3_exp_log(w):
+    angle = np.linalg.norm(w)
+    if angle > np.pi - 1e-9:
+        w = w / angle * (angle % np.pi)
+    R = sp.so3_exp(w)
+    np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-14)
+    np.testing.assert_allclose(R, expm(sp.skew(w)), atol=1e-13)
+    np.testing.assert_allclose(sp.so3_exp(sp.so3_log(R)), R, atol=1e-13)
+
+
+@given(seeds, st.floats(0.0, 1e-7))
+def test_so3_log_near_pi_and_zero(seed, eps):
+    axis = Rotation.random(random_state=seed).as_rotvec()
+    axis /= np.linalg.norm(axis)
+    for angle in (np.pi - eps, eps):
+        R = sp.axis_angle_rotation(axis, angle)
+        np.testing.assert_allclose(sp.so3_exp(sp.so3_log(R)), R, atol=1e-12)
+
+
+@given(st.floats(-3.1, 3.1), st.floats(-1.5, 1.5), st.floats(-3.1, 3.1))
+def test_rpy_matches_urdf_convention(r, p, y):
+    R = sp.rpy_to_rotation(np.array([r, p, y]))
+    np.testing.assert_allclose(R, Rotation.from_euler("ZYX", [y, p, r]).as_matrix(), atol=1e-14)
+    np.testing.assert_allclose(sp.rpy_to_rotation(sp.rotation_to_rpy(R)), R, atol=1e-12)
+
+
+@given(seeds, vec3, vec6, vec6)
+def test_transforms_agree_with_matrices_and_preserve_power(seed, r, m, f):
+    E = rotation(seed)
+    X = sp.xmat(E, r)
+    np.testing.assert_allclose(sp.motion_transform(E, r, m), X @ m, atol=1e-12)
+    np.testing.assert_allclose(sp.motion_transform_inverse(E, r, m), np.linalg.solve(X, m), atol=1e-11)
+    np.testing.assert_allclose(sp.force_transform_transpose(E, r, f), X.T @ f, atol=1e-12)
+    # power m·f is frame independent: (X m)·(X⁻ᵀ f) = m·f
+    np.testing.assert_allclose((X @ m) @ np.linalg.solve(X.T, f), m @ f, atol=1e-10)
+
+
+@given(vec6, vec6, vec6)
+def test_cross_operators(v, m, f):
+    np.testing.assert_allclose(sp.cross_motion(v, m), sp.crm(v) @ m, atol=1e-12)
+    np.testing.assert_allclose(sp.cross_force(v, f), sp.crf(v) @ f, atol=1e-12)
+    np.testing.assert_allclose(sp.crf(v), -sp.crm(v).T, atol=0)
+    np.testing.assert_allclose(sp.cross_motion(v, v), np.zeros(6), atol=1e-12)
+    # (v × m)·f = −m·(v ×* f)
+    np.testing.assert_allclose(sp.cross_motion(v, m) @ f, -(m @ sp.cross_force(v, f)), atol=1e-10)
+
+
+@given(seeds, st.floats(0.1, 10.0), vec3, vec3, vec6)
+def test_inertia_forms(seed, mass, com, r, v):
+    A = Rotation.random(random_state=seed).as_matrix()
+    Ic = A @ np.diag([1.0, 1.5, 2.0]) @ A.T * 0.1
+    I = sp.spatial_inertia(mass, com, Ic)
+    assert np.all(np.linalg.eigvalsh(I) > 0)
+    h, Ibar = sp.spatial_inertia_parameters(mass, com, Ic)
+    np.testing.assert_allclose(sp.rigid_inertia_apply(mass, h, Ibar, v), I @ v, atol=1e-11)
+    E = rotation(seed + 1)
+    X = sp.xmat(E, r)
+    hA, IbarA = sp.rigid_inertia_to_parent(mass, h, Ibar, E, r)
+    IA = X.T @ I @ X
+    np.testing.assert_allclose(IbarA, IA[:3, :3], atol=1e-10)
+    np.testing.assert_allclose(sp.skew(hA), IA[:3, 3:], atol=1e-10)
+    # kinetic energy is frame independent
+    np.testing.assert_allclose(v @ I @ v, (np.linalg.solve(X, v)) @ IA @ np.linalg.solve(X, v), rtol=1e-9)
+
+
+@given(vec6)
+def test_se3_exp_matches_matrix_exponential(xi):
+    twist = np.zeros((4, 4))
+    twist[:3, :3] = sp.skew(xi[:3])
+    twist[:3, 3] = xi[3:]
+    np.testing.assert_allclose(sp.se3_exp(xi), expm(twist), atol=1e-11)
+
+
+@given(seeds, vec3)
+def test_pose_error_is_zero_at_target_and_inverse(seed, p):
+    T = sp.homogeneous(rotation(seed), p)
+    np.testing.assert_allclose(sp.pose_error(T, T), np.zeros(6), atol=1e-14)
+    np.testing.assert_allclose(sp.pose_inverse(T) @ T, np.eye(4), atol=1e-13)
