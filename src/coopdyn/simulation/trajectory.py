@@ -1,0 +1,144 @@
+"""The result of a simulation: a frozen record of arrays, one row per saved step."""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from coopdyn.io.atomic import atomic_write, atomic_write_text
+
+_ARRAYS = ("t", "q", "qd", "qdd", "base_position", "base_quaternion", "base_twist", "base_acc",
+           "payload_pose", "payload_twist", "momentum", "kinetic_energy", "closure_error", "tau",
+           "base_wrench", "ee_wrenches", "payload_reference")
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """Time histories of a run; ``T`` rows, one per saved instant.
+
+    t : (T,) s. q, qd, qdd : (T, n) joint positions (rad, m), rates and accelerations.
+    base_position : (T, 3) m, world. base_quaternion : (T, 4) ``[x, y, z, w]`` base → world.
+    base_twist : (T, 6) ``[ω; v]`` base frame. base_acc : (T, 6) its time derivative.
+    payload_pose : (T, 4, 4) world (identity rows without a payload).
+    payload_twist : (T, 6) ``[ω; v_com]`` world.
+    momentum : (T, 6) ``[L; p]`` world, about the origin (N·m·s, N·s).
+    kinetic_energy : (T,) J. closure_error : (T, m, 6) per arm (rad, m), world.
+    tau : (T, n) applied joint torques (N·m, N). base_wrench : (T, 6) applied ``[n; f]``,
+    base frame. ee_wrenches : (T, m, 6) ``[n; f]`` by each EE on the payload, world, about
+    the EE origin. payload_reference : (T, 4, 4) the controller's desired payload pose, or
+    NaN where there is none.
+    status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``, ``"closure"``, ``"singular"``).
+    message : a one-line diagnostic when ``status != "ok"``.
+    meta : free-form run information (system name, integrator, step, ...), JSON-serialisable.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    base_position: np.ndarray
+    base_quaternion: np.ndarray
+    base_twist: np.ndarray
+    base_acc: np.ndarray
+    payload_pose: np.ndarray
+    payload_twist: np.ndarray
+    momentum: np.ndarray
+    kinetic_energy: np.ndarray
+    closure_error: np.ndarray
+    tau: np.ndarray
+    base_wrench: np.ndarray
+    ee_wrenches: np.ndarray
+    payload_reference: np.ndarray
+    status: str = "ok"
+    message: str = ""
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        for name in _ARRAYS:
+            a = np.array(getattr(self, name), dtype=np.float64)
+            a.flags.writeable = False
+            object.__setattr__(self, name, a)
+        n_rows = self.t.shape[0]
+        for name in _ARRAYS:
+            if getattr(self, name).shape[0] != n_rows:
+                raise ValueError(f"Trajectory.{name} has {getattr(self, name).shape[0]} rows, "
+                                 f"t has {n_rows}")
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def ok(self) -> bool:
+        """True when the run reached its end without a fault or interruption."""
+        return self.status == "ok"
+
+    def closure_error_norm(self) -> np.ndarray:
+        """(T,) largest absolute closure error over arms and components (rad or m)."""
+        return np.abs(self.closure_error).reshape(len(self), -1).max(axis=1, initial=0.0)
+
+    def slice(self, rows) -> "Trajectory":
+        """The trajectory restricted to ``rows`` (a slice or index array)."""
+        return dataclasses.replace(self, **{name: getattr(self, name)[rows] for name in _ARRAYS})
+
+    # -- files ------------------------------------------------------------------------
+    def save(self, path: str | Path) -> None:
+        """Write an ``.npz`` file atomically; :meth:`load` reads it back equal."""
+        arrays = {name: getattr(self, name) for name in _ARRAYS}
+        info = json.dumps({"status": self.status, "message": self.message, "meta": self.meta})
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, **arrays, info=np.array(info))
+        with atomic_write(path, "wb") as f:
+            f.write(buffer.getvalue())
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Trajectory":
+        """Read a file written by :meth:`save`."""
+        with np.load(Path(path), allow_pickle=False) as data:
+            info = json.loads(str(data["info"]))
+            return cls(**{name: data[name] for name in _ARRAYS}, **info)
+
+    def equals(self, other: "Trajectory") -> bool:
+        """Exact equality of every array and of status, message and meta."""
+        return (all(np.array_equal(getattr(self, n), getattr(other, n), equal_nan=True)
+                    for n in _ARRAYS)
+                and (self.status, self.message, self.meta) == (other.status, other.message, other.meta))
+
+    def to_csv(self, path: str | Path, joint_names=None, arm_names=None) -> None:
+        """Write a flat CSV (one row per instant, one column per scalar) atomically."""
+        columns, header = self._columns(joint_names, arm_names)
+        table = np.column_stack(columns)
+        buffer = io.StringIO()
+        np.savetxt(buffer, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+        atomic_write_text(path, buffer.getvalue())
+
+    def _columns(self, joint_names, arm_names):
+        n = self.q.shape[1]
+        m = self.ee_wrenches.shape[1]
+        joints = list(joint_names) if joint_names is not None else [f"q{i}" for i in range(n)]
+        arms = list(arm_names) if arm_names is not None else [f"arm{j}" for j in range(m)]
+        six_w = ("wx", "wy", "wz", "vx", "vy", "vz")
+        six_f = ("nx", "ny", "nz", "fx", "fy", "fz")
+        cols, head = [self.t], ["t"]
+
+        def add(values, names):
+            cols.extend(values.T)
+            head.extend(names)
+
+        add(self.q, [f"q[{j}]" for j in joints])
+        add(self.qd, [f"qd[{j}]" for j in joints])
+        add(self.tau, [f"tau[{j}]" for j in joints])
+        add(self.base_position, ["base_x", "base_y", "base_z"])
+        add(self.base_quaternion, ["base_qx", "base_qy", "base_qz", "base_qw"])
+        add(self.base_twist, [f"base_{c}" for c in six_w])
+        add(self.payload_pose[:, :3, 3], ["payload_x", "payload_y", "payload_z"])
+        add(self.momentum, ["Lx", "Ly", "Lz", "px", "py", "pz"])
+        add(self.kinetic_energy[:, None], ["kinetic_energy"])
+        add(self.base_wrench, [f"base_{c}" for c in six_f])
+        add(self.ee_wrenches.reshape(len(self), -1), [f"{a}_{c}" for a in arms for c in six_f])
+        add(self.closure_error_norm()[:, None], ["closure_error"])
+        return cols, head
