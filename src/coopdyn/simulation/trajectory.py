@@ -14,7 +14,7 @@ from coopdyn.io.atomic import atomic_write, atomic_write_text
 
 _ARRAYS = ("t", "q", "qd", "qdd", "base_position", "base_quaternion", "base_twist", "base_acc",
            "payload_pose", "payload_twist", "momentum", "kinetic_energy", "closure_error", "tau",
-           "base_wrench", "ee_wrenches", "payload_reference")
+           "base_wrench", "ee_wrenches", "internal_wrenches", "payload_reference")
 
 
 @dataclass(frozen=True, eq=False)
@@ -30,7 +30,9 @@ class Trajectory:
     kinetic_energy : (T,) J. closure_error : (T, m, 6) per arm (rad, m), world.
     tau : (T, n) applied joint torques (N·m, N). base_wrench : (T, 6) applied ``[n; f]``,
     base frame. ee_wrenches : (T, m, 6) ``[n; f]`` by each EE on the payload, world, about
-    the EE origin. payload_reference : (T, 4, 4) the controller's desired payload pose, or
+    the EE origin. internal_wrenches : (T, m, 6) the internal (squeeze) part of
+    ``ee_wrenches``: their component in the null space of the grasp map ``Wᵀ`` (it does not
+    move the payload; see :mod:`coopdyn.dynamics`), same frames. payload_reference : (T, 4, 4) the controller's desired payload pose, or
     NaN where there is none.
     status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``, ``"closure"``, ``"singular"``).
     message : a one-line diagnostic when ``status != "ok"``.
@@ -53,6 +55,7 @@ class Trajectory:
     tau: np.ndarray
     base_wrench: np.ndarray
     ee_wrenches: np.ndarray
+    internal_wrenches: np.ndarray
     payload_reference: np.ndarray
     status: str = "ok"
     message: str = ""
@@ -140,5 +143,7 @@ class Trajectory:
         add(self.kinetic_energy[:, None], ["kinetic_energy"])
         add(self.base_wrench, [f"base_{c}" for c in six_f])
         add(self.ee_wrenches.reshape(len(self), -1), [f"{a}_{c}" for a in arms for c in six_f])
+        add(self.internal_wrenches.reshape(len(self), -1),
+            [f"{a}_internal_{c}" for a in arms for c in six_f])
         add(self.closure_error_norm()[:, None], ["closure_error"])
         return cols, head
