@@ -26,13 +26,30 @@ from coopdyn.kinematics import (
     payload_twist,
     project_velocity,
 )
+from coopdyn.dynamics import (
+    ForwardDynamics,
+    InverseDynamics,
+    aba,
+    consistent_accelerations,
+    forward_dynamics,
+    grasp_map,
+    internal_wrenches,
+    inverse_dynamics,
+    load_distribution,
+    mass_matrix,
+    nonlinear_effects,
+    rnea,
+)
 from coopdyn.model import ModelError, System, load_system
 from coopdyn.state import State
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "ClosureError", "Kinematics", "ModelError", "State", "System", "__version__",
+    "ClosureError", "ForwardDynamics", "InverseDynamics", "Kinematics", "ModelError", "State",
+    "System", "__version__", "aba", "consistent_accelerations", "forward_dynamics", "grasp_map",
+    "internal_wrenches", "inverse_dynamics", "load_distribution", "mass_matrix",
+    "nonlinear_effects", "rnea",
     "base_twist_from_momentum", "close_chain", "constraint_jacobian", "ee_jacobians",
     "ee_twists", "examples", "forward_kinematics", "generalized_jacobian", "kinetic_energy",
     "link_velocities", "load_system", "momentum", "momentum_matrix", "payload_twist",

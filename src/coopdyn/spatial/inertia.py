@@ -103,3 +103,40 @@ def rigid_inertia_to_parent(m, h, Ibar, E, r):
     Ibar_acc = np.zeros((3, 3))
     rigid_inertia_to_parent_add(m, h, Ibar, E, r, h_acc, Ibar_acc)
     return h_acc, Ibar_acc
+
+
+@jit
+def rigid_inertia_matrix_into(m, h, Ibar, out):
+    """The 6×6 matrix ``[[Ī, h̃], [h̃ᵀ, m 1]]`` of the inertia ``(m, h, Ī)`` into ``out``."""
+    out[:, :] = 0.0
+    out[:3, :3] = Ibar
+    out[0, 4] = -h[2]
+    out[0, 5] = h[1]
+    out[1, 3] = h[2]
+    out[1, 5] = -h[0]
+    out[2, 3] = -h[1]
+    out[2, 4] = h[0]
+    for i in range(3):
+        for j in range(3):
+            out[3 + j, i] = out[i, 3 + j]
+        out[3 + i, 3 + i] = m
+
+
+@jit
+def articulated_inertia_to_parent_add(E, r, I, out):
+    """``out += Xᵀ I X`` for a general symmetric 6×6 inertia ``I`` (B coordinates → A).
+
+    With ``I = [[A, B], [Bᵀ, C]]``, ``A' = Eᵀ A E`` etc. and ``R = r̃``:
+    ``Xᵀ I X = [[A' − B'R + R B'ᵀ − R C' R, B' + R C'], [·ᵀ, C']]``.
+    """
+    Et = np.ascontiguousarray(E.T)
+    A = Et @ np.ascontiguousarray(I[:3, :3]) @ E
+    B = Et @ np.ascontiguousarray(I[:3, 3:]) @ E
+    C = Et @ np.ascontiguousarray(I[3:, 3:]) @ E
+    R = skew(r)
+    top_right = B + R @ C
+    top_left = A - B @ R + R @ B.T - R @ C @ R
+    out[:3, :3] += top_left
+    out[:3, 3:] += top_right
+    out[3:, :3] += top_right.T
+    out[3:, 3:] += C

@@ -1,0 +1,77 @@
+"""Closure-consistent joint (and base) accelerations for a desired payload acceleration.
+
+Every arm must give its end-effector the acceleration the payload's motion implies
+(Eq. 16 differentiated): ``J_j ν̇ + J̇_j ν = W_j a_o + Ẇ_j v_o``. Fixed base: ``a_b = 0``;
+free-flying: ``a_b`` given; free-floating: ``a_b`` follows from the base row of the
+equations of motion with zero base wrench (Eq. 12 with Eq. 17–18),
+``a_b = −H_bb⁻¹ (C_b + H_bq q̈ + Bᵀ f_o)``, which leaves a linear system in ``q̈`` alone.
+Redundant arms take the least change from a preferred ``q̈``; arms that cannot follow
+take the least-squares fit (the residual is returned).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coopdyn._jit import jit
+from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms, stacked_jacobian
+from coopdyn.algorithms.crba import crba
+from coopdyn.algorithms.inverse import payload_wrench
+from coopdyn.algorithms.kinematics import (
+    base_twist_map_into, body_velocities_into, ee_twists_into, forward_kinematics,
+)
+from coopdyn.algorithms.rnea import accelerations_into, ee_accelerations_into, rnea
+
+FIXED = 0
+FREE_FLYING = 1
+FREE_FLOATING = 2
+
+
+@jit
+def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_acc, base_acc,
+                              mode, qdd_preferred):
+    """``(qdd (n,), base_acc (6,), residual (6m,))`` realising ``payload_acc`` ``[ω̇; a_com]`` (world).
+
+    mode: FIXED, FREE_FLYING (``base_acc`` given, body-frame twist derivative) or FREE_FLOATING.
+    """
+    n = bodies.shape[0]
+    m = arms.shape[0]
+    E, r, Rw, pw, ee_R, ee_p = forward_kinematics(bodies, arms, q, Rb, pb)
+    v = np.empty((n, 6))
+    body_velocities_into(bodies, E, r, Vb, qd, np.zeros((0, 6)), v)
+    ee_V = np.empty((m, 6))
+    ee_twists_into(arms, Rw, v, ee_V)
+    R_o, p_o, offsets, W, I_o, v_o, b_o = payload_terms(arms, system, ee_R, ee_p, ee_V)
+    a_bias = np.empty((n, 6))
+    accelerations_into(bodies, E, r, v, np.zeros(6), qd, np.zeros(n), a_bias)
+    Jdnu = np.empty((m, 6))
+    ee_accelerations_into(arms, Rw, v, a_bias, Jdnu)
+    Wdv = np.empty(6 * m)
+    grasp_velocity_terms_into(offsets, v_o, Wdv)
+    rhs = W @ payload_acc + Wdv - Jdnu.reshape(-1)
+    nb = 0 if mode == FIXED else 6
+    J = stacked_jacobian(bodies, arms, nb, Rb, pb, Rw, pw, ee_p)
+    Jq = np.ascontiguousarray(J[:, nb:])
+    Jb = np.ascontiguousarray(J[:, :nb])
+    ab = np.zeros(6)
+    H = np.zeros((6, 6 + n))
+    Hbb_inv = np.zeros((6, 6))
+    c0 = np.zeros(6)
+    if mode == FREE_FLYING:
+        ab[:] = base_acc
+        rhs -= Jb @ ab
+    elif mode == FREE_FLOATING:
+        H = crba(bodies, system, E, r)
+        Cb, Cq = rnea(bodies, arms, system, E, r, Rw, Rb, Vb, v, qd, np.zeros(n), np.zeros(6),
+                      np.zeros((0, 6)))
+        B = np.empty((6, 6))
+        base_twist_map_into(Rb, pb, p_o, B)
+        c0 = Cb + B.T @ payload_wrench(system, I_o, payload_acc, b_o)
+        Hbb_inv = np.linalg.inv(H[:6, :6])
+        Hbq = np.ascontiguousarray(H[:6, 6:])
+        Jq = Jq - Jb @ (Hbb_inv @ Hbq)          # a_b = −H_bb⁻¹ (c0 + H_bq q̈)
+        rhs += Jb @ (Hbb_inv @ c0)
+    x = qdd_preferred + np.linalg.lstsq(Jq, rhs - Jq @ qdd_preferred, 1e-12)[0]
+    if mode == FREE_FLOATING:
+        ab = -Hbb_inv @ (c0 + np.ascontiguousarray(H[:6, 6:]) @ x)
+    return x, ab, Jq @ x - rhs

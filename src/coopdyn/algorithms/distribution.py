@@ -1,0 +1,95 @@
+"""Load distribution: sharing a payload wrench among the grasps (Eq. 16), and internal wrenches.
+
+``Wᵀ f_e = f_o`` has ``6m`` unknowns and 6 equations. coopdyn takes the solution of least
+norm in the unit-consistent metric
+
+    ‖f_e‖²_Q = Σ_j ( |n_j|² / ℓ² + |f_j|² ),    ℓ² = mean_j |r_j|²   (ℓ = 1 m if all r_j = 0),
+
+with each EE wrench about its own EE origin and ``r_j`` the grasp offset from the payload
+COM. Moments are weighed against forces by the grasp's own length scale ``ℓ`` (N² units
+throughout). The internal (squeeze) wrench is the ``Q``-orthogonal complement: the part
+of ``f_e`` in the null space of ``Wᵀ``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coopdyn._jit import jit
+
+
+@jit
+def length_scale_sq(offsets):
+    """``ℓ²`` (m²): mean squared distance of the grasps from the payload COM, 1 if all are zero."""
+    s = 0.0
+    for j in range(offsets.shape[0]):
+        s += offsets[j] @ offsets[j]
+    s /= offsets.shape[0]
+    return s if s > 1e-18 else 1.0
+
+
+@jit
+def resultant(offsets, f_e):
+    """``Wᵀ f_e`` (6,): the EE wrenches (m, 6) summed at the payload COM, world (Eq. 16)."""
+    f_o = np.zeros(6)
+    for j in range(offsets.shape[0]):
+        r = offsets[j]
+        f = f_e[j]
+        f_o[0] += f[0] + r[1] * f[5] - r[2] * f[4]
+        f_o[1] += f[1] + r[2] * f[3] - r[0] * f[5]
+        f_o[2] += f[2] + r[0] * f[4] - r[1] * f[3]
+        f_o[3:] += f[3:]
+    return f_o
+
+
+@jit
+def minimum_norm_distribution(offsets, f_o):
+    """The ``Q``-least ``f_e`` (m, 6) with ``Wᵀ f_e = f_o``: ``Q⁻¹W (WᵀQ⁻¹W)⁻¹ f_o``."""
+    m = offsets.shape[0]
+    l2 = length_scale_sq(offsets)
+    G = np.zeros((6, 6))                  # Σ_j W_jᵀ Q⁻¹ W_j
+    for j in range(m):
+        r = offsets[j]
+        rr = r @ r
+        for a in range(3):
+            G[a, a] += l2 + rr
+            G[3 + a, 3 + a] += 1.0
+            for b in range(3):
+                G[a, b] -= r[a] * r[b]
+        # coupling: W_jᵀ Q⁻¹ W_j = [[ℓ² 1 − r̃ r̃, r̃], [−r̃, 1]]
+        G[0, 4] -= r[2]
+        G[0, 5] += r[1]
+        G[1, 3] += r[2]
+        G[1, 5] -= r[0]
+        G[2, 3] -= r[1]
+        G[2, 4] += r[0]
+    for a in range(3):
+        for b in range(3):
+            G[3 + b, a] = G[a, 3 + b]
+    lam = np.linalg.solve(G, f_o)
+    f_e = np.empty((m, 6))
+    for j in range(m):                    # f_j = Q⁻¹ W_j λ = [ℓ² λ_n; λ_f − r_j × λ_n]
+        r = offsets[j]
+        f_e[j, :3] = l2 * lam[:3]
+        f_e[j, 3] = lam[3] - (r[1] * lam[2] - r[2] * lam[1])
+        f_e[j, 4] = lam[4] - (r[2] * lam[0] - r[0] * lam[2])
+        f_e[j, 5] = lam[5] - (r[0] * lam[1] - r[1] * lam[0])
+    return f_e
+
+
+@jit
+def distribute(offsets, f_o, f_int):
+    """``f_e = f_min(f_o) + P_N f_int`` (m, 6): the least-norm share plus the requested squeeze.
+
+    ``P_N f_int = f_int − f_min(Wᵀ f_int)``, so ``f_e = f_min(f_o − Wᵀ f_int) + f_int``.
+    ``f_int`` (m, 6) or (0, 6) for none.
+    """
+    if f_int.shape[0] == 0:
+        return minimum_norm_distribution(offsets, f_o)
+    return minimum_norm_distribution(offsets, f_o - resultant(offsets, f_int)) + f_int
+
+
+@jit
+def internal_part(offsets, f_e):
+    """The internal (squeeze) part of ``f_e`` (m, 6): ``f_e − f_min(Wᵀ f_e)``."""
+    return f_e - minimum_norm_distribution(offsets, resultant(offsets, f_e))

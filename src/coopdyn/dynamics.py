@@ -1,0 +1,272 @@
+"""Public dynamics: closed-chain forward and inverse dynamics, load distribution, tree algorithms.
+
+Paper Eq. 8–22. Base modes, one model:
+
+- **free-floating**: ``base_wrench=None`` (forward) or ``base_acc=None`` (inverse) — no
+  external wrench on the base; its acceleration follows from the dynamics;
+- **free-flying**: a base wrench (forward) or a base acceleration (inverse) is given;
+- **fixed base**: the base never moves; base wrench and base acceleration are ignored.
+
+Frames (DESIGN.md): ``base_wrench`` ``[n; f]`` acts at the base origin in base coordinates;
+``base_acc`` is the time derivative of the body-frame base twist; ``payload_acc`` is
+``[ω̇; a_com]`` in the world frame; ``ee_wrenches[j]`` ``[n; f]`` is exerted **by** EE ``j``
+**on** the payload, world frame, about the EE origin.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from coopdyn.algorithms import aba as _aba
+from coopdyn.algorithms import consistent as _cons
+from coopdyn.algorithms import constrained as _fd
+from coopdyn.algorithms import crba as _crba
+from coopdyn.algorithms import distribution as _dist
+from coopdyn.algorithms import inverse as _id
+from coopdyn.algorithms import rnea as _rnea
+from coopdyn.algorithms.kinematics import body_velocities_into, forward_kinematics as _fk
+from coopdyn.algorithms.payload import grasp_map_into, grasp_offsets_into, payload_pose
+from coopdyn.state import State, check_state, check_vector
+
+_NONE6 = np.zeros((0, 6))
+
+
+@dataclass(frozen=True, eq=False)
+class ForwardDynamics:
+    """Result of :func:`forward_dynamics`.
+
+    qdd : (n,) joint accelerations, rad/s² or m/s².
+    base_acc : (6,) time derivative of the base twist ``[ω̇; v̇]``, base frame (zeros if fixed).
+    payload_acc : (6,) ``[ω̇; a_com]``, world frame (zeros without a payload).
+    ee_wrenches : (m, 6) ``[n; f]`` by each EE on the payload, world frame, about the EE
+        origin, N·m and N (zeros without a payload).
+    regular : False when the grasps over-constrain the arms; ``ee_wrenches`` is then the
+        least-norm choice among the wrenches that produce the same (unique) motion.
+    """
+
+    qdd: np.ndarray
+    base_acc: np.ndarray
+    payload_acc: np.ndarray
+    ee_wrenches: np.ndarray
+    regular: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class InverseDynamics:
+    """Result of :func:`inverse_dynamics`.
+
+    tau : (n,) joint torques (N·m) or forces (N).
+    ee_wrenches : (m, 6) ``[n; f]`` by each EE on the payload, world, about the EE origin.
+    base_acc : (6,) base-twist derivative, base frame: solved (free-floating) or as given.
+    base_wrench : (6,) ``[n; f]`` on the base at its origin, base frame: solved
+        (free-flying), ≈ 0 (free-floating), the mount's reaction (fixed).
+    payload_acc : (6,) ``[ω̇; a_com]``, world.
+    closure_residual : (m, 6) acceleration-level closure error of each arm, world
+        ``[rad/s²; m/s²]``; non-zero when ``qdd`` does not respect the closed chain.
+    """
+
+    tau: np.ndarray
+    ee_wrenches: np.ndarray
+    base_acc: np.ndarray
+    base_wrench: np.ndarray
+    payload_acc: np.ndarray
+    closure_residual: np.ndarray
+
+
+def _base(state: State):
+    return state.base_rotation, np.ascontiguousarray(state.base_position), \
+        np.ascontiguousarray(state.base_twist)
+
+
+def _ee(system, ee_wrenches) -> np.ndarray:
+    if ee_wrenches is None:
+        return _NONE6
+    f = np.ascontiguousarray(ee_wrenches, dtype=np.float64)
+    if f.shape != (system.n_arms, 6):
+        raise ValueError(f"ee_wrenches must have shape ({system.n_arms}, 6), got {f.shape}")
+    if not np.all(np.isfinite(f)):
+        raise ValueError("ee_wrenches contains NaN or infinite values")
+    return f
+
+
+def forward_dynamics(system, state: State, tau, base_wrench=None, *,
+                     baumgarte: tuple[float, float] | None = None) -> ForwardDynamics:
+    """Closed-chain forward dynamics (Eq. 19–22): accelerations and end-effector wrenches.
+
+    tau : (n,) joint torques/forces. base_wrench : (6,) thruster wrench ``[n; f]`` on the
+    base, base frame (None or zero: free-floating; ignored for a fixed base).
+    baumgarte : optional ``(k_p, k_d)`` (1/s², 1/s) closure stabilisation; default none.
+    ``state`` should be closed (:func:`coopdyn.close_chain`) with consistent rates
+    (:func:`coopdyn.project_velocity`).
+    """
+    check_state(system, state)
+    m = system.model
+    tau = check_vector("tau", tau, m.n_joints)
+    fb = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
+    kp, kd = (0.0, 0.0) if baumgarte is None else (float(baumgarte[0]), float(baumgarte[1]))
+    Rb, pb, Vb = _base(state)
+    ab, qdd, a_o, f_e, status = _fd.closed_chain_forward(
+        m.bodies, m.arms, m.system, state.q, state.qd, Rb, pb, Vb, tau, fb, kp, kd)
+    if status == _fd.STATUS_SINGULAR_MASS:
+        raise np.linalg.LinAlgError("forward_dynamics: the joint-space inertia is not positive definite")
+    return ForwardDynamics(qdd=qdd, base_acc=ab, payload_acc=a_o, ee_wrenches=f_e,
+                           regular=status == _fd.STATUS_OK)
+
+
+def inverse_dynamics(system, state: State, qdd, base_acc=None,
+                     internal_wrenches=None) -> InverseDynamics:
+    """Closed-chain inverse dynamics with load distribution (Eq. 8–18).
+
+    qdd : (n,) closure-consistent joint accelerations (see :func:`consistent_accelerations`).
+    base_acc : (6,) base-twist derivative, base frame. None: free-floating (base wrench
+        zero, base acceleration solved); given: free-flying (base wrench solved). Ignored
+        for a fixed base.
+    internal_wrenches : (m, 6) the squeeze the arms should exert (world, about each EE
+        origin); its null-space part (``Wᵀ f = 0``) is added to the least-norm distribution
+        of the payload wrench (:mod:`coopdyn.algorithms.distribution`). It changes ``tau``
+        and ``ee_wrenches``, never the motion.
+    """
+    check_state(system, state)
+    m = system.model
+    qdd = check_vector("qdd", qdd, m.n_joints)
+    solve_base = base_acc is None
+    ab = np.zeros(6) if solve_base else check_vector("base_acc", base_acc, 6)
+    Rb, pb, Vb = _base(state)
+    tau, fb, ab, a_o, f_e, res = _id.closed_chain_inverse(
+        m.bodies, m.arms, m.system, state.q, state.qd, Rb, pb, Vb, qdd, ab, solve_base,
+        _ee(system, internal_wrenches))
+    return InverseDynamics(tau=tau, ee_wrenches=f_e, base_acc=ab, base_wrench=fb,
+                           payload_acc=a_o, closure_residual=res)
+
+
+def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *,
+                             qdd_preferred=None) -> tuple[np.ndarray, np.ndarray]:
+    """Joint and base accelerations that give the payload the acceleration ``payload_acc``.
+
+    payload_acc : (6,) ``[ω̇; a_com]``, world. base_acc : (6,) for a free-flying base
+    (body-frame twist derivative); None: free-floating (the base reacts, zero base wrench).
+    qdd_preferred : (n,) for redundant arms, the solution nearest to it (default zeros).
+    Returns ``(qdd (n,), base_acc (6,))``. Raises ValueError if the arms cannot follow
+    (least-squares residual above 1e-8 of the demand).
+    """
+    check_state(system, state)
+    if not system.has_payload:
+        raise ValueError("consistent_accelerations needs a payload")
+    m = system.model
+    a_o = check_vector("payload_acc", payload_acc, 6)
+    if m.fixed_base:
+        mode, ab = _cons.FIXED, np.zeros(6)
+    elif base_acc is None:
+        mode, ab = _cons.FREE_FLOATING, np.zeros(6)
+    else:
+        mode, ab = _cons.FREE_FLYING, check_vector("base_acc", base_acc, 6)
+    pref = np.zeros(m.n_joints) if qdd_preferred is None else check_vector(
+        "qdd_preferred", qdd_preferred, m.n_joints)
+    Rb, pb, Vb = _base(state)
+    qdd, ab, res = _cons.accelerations_for_payload(m.bodies, m.arms, m.system, state.q, state.qd,
+                                                   Rb, pb, Vb, a_o, ab, mode, pref)
+    scale = max(1.0, float(np.abs(a_o).max()))
+    if np.abs(res).max() > 1e-8 * scale:
+        raise ValueError(f"consistent_accelerations: the arms cannot give the payload this "
+                         f"acceleration (residual {np.abs(res).max():.3g})")
+    return qdd, ab
+
+
+# -- the open tree ---------------------------------------------------------------------------
+
+def _tree(system, state):
+    check_state(system, state)
+    m = system.model
+    Rb, pb, Vb = _base(state)
+    E, r, Rw, pw, ee_R, ee_p = _fk(m.bodies, m.arms, state.q, Rb, pb)
+    v = np.empty((m.n_joints, 6))
+    body_velocities_into(m.bodies, E, r, Vb, state.qd, _NONE6, v)
+    return m, Rb, pb, Vb, E, r, Rw, v
+
+
+def mass_matrix(system, state: State) -> np.ndarray:
+    """Joint-space inertia ``H`` (nv, nv) of the tree (CRBA), order ``[V_b; q̇]`` (``q̇`` if fixed).
+
+    The payload is not included (it is a separate body closed by the grasps).
+    """
+    m, Rb, pb, Vb, E, r, Rw, v = _tree(system, state)
+    return _crba.crba(m.bodies, m.system, E, r)
+
+
+def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse dynamics of the open tree (RNEA): ``[f_b; τ] = H ν̇ + C + Jᵀ f_e``.
+
+    qdd : (n,). base_acc : (6,) base-twist derivative (default zeros; ignored if fixed).
+    ee_wrenches : (m, 6) by each EE on its environment, world, about the EE origin.
+    Returns ``(base_wrench (6,) base frame, tau (n,))``.
+    """
+    m, Rb, pb, Vb, E, r, Rw, v = _tree(system, state)
+    qdd = check_vector("qdd", qdd, m.n_joints)
+    ab = np.zeros(6) if base_acc is None or m.fixed_base else check_vector("base_acc", base_acc, 6)
+    return _rnea.rnea(m.bodies, m.arms, m.system, E, r, Rw, Rb, Vb, v, state.qd, qdd, ab,
+                      _ee(system, ee_wrenches))
+
+
+def nonlinear_effects(system, state: State) -> np.ndarray:
+    """Bias forces ``C`` (nv,) of the tree: velocity products and gravity, order ``[base; joints]``."""
+    fb, tau = rnea(system, state, np.zeros(system.n_joints))
+    return tau if system.fixed_base else np.concatenate([fb, tau])
+
+
+def aba(system, state: State, tau, base_wrench=None, ee_wrenches=None) -> tuple[np.ndarray, np.ndarray]:
+    """Forward dynamics of the open tree (ABA), O(n).
+
+    tau : (n,). base_wrench : (6,) base frame (default zero; ignored if fixed).
+    ee_wrenches : (m, 6) by each EE on its environment, world, about the EE origin.
+    Returns ``(base_acc (6,), qdd (n,))``.
+    """
+    m, Rb, pb, Vb, E, r, Rw, v = _tree(system, state)
+    tau = check_vector("tau", tau, m.n_joints)
+    fb = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
+    return _aba.aba(m.bodies, m.arms, m.system, E, r, Rw, Rb, Vb, v, state.qd, tau, fb,
+                    _ee(system, ee_wrenches))
+
+
+# -- grasps and load distribution ----------------------------------------------------------
+
+def _offsets(system, state):
+    check_state(system, state)
+    if not system.has_payload:
+        raise ValueError("this needs a payload")
+    m = system.model
+    Rb, pb, Vb = _base(state)
+    E, r, Rw, pw, ee_R, ee_p = _fk(m.bodies, m.arms, state.q, Rb, pb)
+    R_o, p_o = payload_pose(m.arms, ee_R, ee_p)
+    offsets = np.empty((m.n_arms, 3))
+    grasp_offsets_into(m.arms, R_o, offsets)
+    return offsets
+
+
+def grasp_map(system, state: State) -> np.ndarray:
+    """Grasp map ``W`` (6m, 6) of Eq. 16, world frame: EE twists ``= W v_o``, ``f_o = Wᵀ f_e``."""
+    W = np.empty((6 * system.n_arms, 6))
+    grasp_map_into(_offsets(system, state), W)
+    return W
+
+
+def load_distribution(system, state: State, payload_wrench, internal_wrenches=None) -> np.ndarray:
+    """Share the wrench ``f_o`` (6,) the payload needs (world, at its COM) among the grasps.
+
+    Returns ``ee_wrenches`` (m, 6): the least-norm solution of ``Wᵀ f_e = f_o`` in the metric
+    of :mod:`coopdyn.algorithms.distribution`, plus the null-space part of ``internal_wrenches``.
+    """
+    offsets = _offsets(system, state)
+    return _dist.distribute(offsets, check_vector("payload_wrench", payload_wrench, 6),
+                            _ee(system, internal_wrenches))
+
+
+def internal_wrenches(system, state: State, ee_wrenches) -> np.ndarray:
+    """The internal (squeeze) part (m, 6) of ``ee_wrenches``: its component with ``Wᵀ f = 0``."""
+    return _dist.internal_part(_offsets(system, state), _ee(system, ee_wrenches))
+
+
+__all__ = ["ForwardDynamics", "InverseDynamics", "aba", "consistent_accelerations",
+           "forward_dynamics", "grasp_map", "internal_wrenches", "inverse_dynamics",
+           "load_distribution", "mass_matrix", "nonlinear_effects", "rnea"]

@@ -1,0 +1,158 @@
+"""Physics checks of the dynamics: momentum balance, the fixed-base limit, consistent
+accelerations in every base mode, over-constrained grasps, open chains."""
+
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import coopdyn as cd
+from coopdyn.model import DH, Arm, Base, Description, Grasp, Inertia, Link, Payload
+from coopdyn.spatial import se3_exp, rotation_to_quat
+from tests.reference.pinocchio_dynamics import closed_chain_kkt, generalized_force
+from tests.systems import assert_rel, make_case, random_description
+
+
+def _advance(state, fd, h):
+    """Second-order Taylor step of the state by ``h`` (negative allowed)."""
+    xi = h * state.base_twist + 0.5 * h * h * fd.base_acc
+    T = state.base_pose @ se3_exp(xi)
+    return state.replace(base_position=T[:3, 3], base_quaternion=rotation_to_quat(T[:3, :3]),
+                         base_twist=state.base_twist + h * fd.base_acc,
+                         q=state.q + h * state.qd + 0.5 * h * h * fd.qdd, qd=state.qd + h * fd.qdd)
+
+
+@pytest.mark.parametrize("seed,joints,gravity", [(1, [7, 7], False), (2, [6, 5, 7], True),
+                                                 (3, [7], True), (4, [4, 6, 6, 3], True)])
+def test_momentum_rate_equals_external_wrench(seed, joints, gravity):
+    rng = np.random.default_rng(seed)
+    case = make_case(rng, random_description(rng, joints, gravity=gravity, prismatic=0.3))
+    s, st = case.system, case.state
+    tau = rng.normal(size=s.n_joints) * 5.0
+    fb = rng.normal(size=6) * 20.0
+    fd = cd.forward_dynamics(s, st, tau, base_wrench=fb)
+    h = 1e-4
+    rate = (cd.momentum(s, _advance(st, fd, h)) - cd.momentum(s, _advance(st, fd, -h))) / (2 * h)
+    R, p = st.base_rotation, st.base_position
+    f_w = R @ fb[3:]
+    n_w = R @ fb[:3] + np.cross(p, f_w)
+    g = np.array(s.description.gravity)
+    M = s.total_mass
+    com = pin.centerOfMass(case.ref.model, case.ref.data, case.pin_q)
+    expected = np.concatenate([n_w + np.cross(com, M * g), f_w + M * g])
+    assert_rel(rate, expected, rtol=1e-6, what="dP/dt")
+
+
+@pytest.mark.parametrize("seed,joints", [(5, [7, 7]), (6, [6, 7, 5])])
+def test_heavy_base_approaches_fixed_base(seed, joints):
+    rng = np.random.default_rng(seed)
+    desc = random_description(rng, joints, base="fixed", prismatic=0.2)
+    case = make_case(rng, desc)
+    desc = case.system.description            # with the grasps that close at case.state
+    arm_mass = sum(l.mass for a in desc.arms for l in a.links) + desc.payload.mass
+    heavy = replace(desc, base=Base(mass=1e6 * arm_mass, inertia=Inertia(1e6 * arm_mass, 1e6 * arm_mass,
+                                                                         1e6 * arm_mass)))
+    tau = rng.normal(size=case.system.n_joints) * 5.0
+    fixed = cd.forward_dynamics(case.system, case.state, tau)
+    floating = cd.forward_dynamics(cd.System(heavy), case.state, tau)
+    assert_rel(floating.qdd, fixed.qdd, rtol=1e-5, what="qdd")
+    assert_rel(floating.ee_wrenches, fixed.ee_wrenches, rtol=1e-5, what="ee wrenches")
+    assert_rel(floating.payload_acc, fixed.payload_acc, rtol=1e-5, what="payload acc")
+
+
+@pytest.mark.parametrize("base", ["light", "fixed"])
+@pytest.mark.parametrize("mode", ["free-floating", "free-flying"])
+def test_consistent_accelerations_realise_the_payload_motion(base, mode):
+    rng = np.random.default_rng(7)
+    case = make_case(rng, random_description(rng, [7, 6], base=base, gravity=True))
+    s, st = case.system, case.state
+    a_o = rng.normal(size=6)
+    base_acc = rng.normal(size=6) if mode == "free-flying" and not s.fixed_base else None
+    qdd, ab = cd.consistent_accelerations(s, st, a_o, base_acc)
+    inv = cd.inverse_dynamics(s, st, qdd, base_acc=base_acc)
+    assert_rel(inv.payload_acc, a_o, what="payload acc from ID")
+    assert_rel(inv.closure_residual, np.zeros_like(inv.closure_residual), scale=np.abs(qdd).max(),
+               what="closure residual")
+    fwd = cd.forward_dynamics(s, st, inv.tau, base_wrench=inv.base_wrench)
+    assert_rel(fwd.payload_acc, a_o, rtol=1e-8, what="payload acc from FD")
+    assert_rel(fwd.qdd, qdd, rtol=1e-8, what="qdd")
+    if not s.fixed_base:
+        assert_rel(fwd.base_acc, ab, rtol=1e-8, what="base acc")
+
+
+def test_consistent_accelerations_reports_unreachable_motion():
+    rng = np.random.default_rng(8)
+    case = make_case(rng, random_description(rng, [3, 3], base="fixed"))
+    with pytest.raises(ValueError, match="cannot give the payload"):
+        cd.consistent_accelerations(case.system, case.state, np.ones(6))
+
+
+def _planar_arm(name, sign):
+    link = lambda a: Link(joint="revolute", dh=DH(a=a), mass=2.0, com=(a / 2, 0, 0),  # noqa: E731
+                          inertia=Inertia(0.01, 0.05, 0.05))
+    return Arm(name=name, links=(link(0.0), link(0.5), link(0.4)),
+               mount=cd.model.Pose(xyz=(0.0, sign * 0.3, 0.0)), tool=cd.model.Pose(xyz=(0.3, 0, 0)))
+
+
+def test_over_constrained_planar_grasp():
+    """Two planar 3R arms hold a payload: out-of-plane internal moments are not unique."""
+    arms = (_planar_arm("a", 1.0), _planar_arm("b", -1.0))
+    desc = Description(base=Base(fixed=True), arms=arms,
+                       payload=Payload(mass=3.0, inertia=Inertia(0.1, 0.1, 0.1),
+                                       grasps=(Grasp(arm="a"), Grasp(arm="b"))))
+    rng = np.random.default_rng(9)
+    case = make_case(rng, desc)
+    tau = rng.normal(size=6)
+    fd = cd.forward_dynamics(case.system, case.state, tau)
+    assert not fd.regular
+    a, lam = closed_chain_kkt(case.ref, case.pin_q, case.pin_v,
+                              generalized_force(case.ref, np.zeros(6), tau))
+    assert_rel(fd.qdd, a[:6], what="unique motion")
+    Jq = cd.ee_jacobians(case.system, case.state)[1]
+    assert_rel(Jq.T @ fd.ee_wrenches.ravel(), Jq.T @ lam.ravel(), scale=np.abs(lam).max(),
+               what="joint forces of the grasp wrenches")
+
+
+def test_without_payload_the_arms_move_independently():
+    rng = np.random.default_rng(10)
+    case = make_case(rng, random_description(rng, [7, 5], payload=False, gravity=True))
+    tau = rng.normal(size=case.system.n_joints)
+    fb = rng.normal(size=6)
+    fd = cd.forward_dynamics(case.system, case.state, tau, base_wrench=fb)
+    ab, qdd = cd.aba(case.system, case.state, tau, fb)
+    assert_rel(fd.qdd, qdd, what="qdd = ABA")
+    assert_rel(fd.base_acc, ab, what="base acc = ABA")
+    assert not np.any(fd.ee_wrenches)
+    inv = cd.inverse_dynamics(case.system, case.state, qdd, base_acc=ab)   # free-flying
+    assert_rel(inv.tau, tau, what="ID ∘ FD without payload")
+    assert_rel(inv.base_wrench, fb, what="base wrench without payload")
+
+
+def test_free_floating_open_chain_inverse_dynamics():
+    rng = np.random.default_rng(11)
+    case = make_case(rng, random_description(rng, [7, 5], payload=False, gravity=True))
+    tau = rng.normal(size=case.system.n_joints)
+    ab, qdd = cd.aba(case.system, case.state, tau)
+    inv = cd.inverse_dynamics(case.system, case.state, qdd)
+    assert_rel(inv.tau, tau, what="τ")
+    assert_rel(inv.base_acc, ab, what="base acc")
+    assert_rel(inv.base_wrench, np.zeros(6), scale=1.0, what="zero base wrench")
+
+
+def test_load_distribution_is_least_norm_and_exact():
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    f_o = np.array([1.0, -2.0, 0.5, 10.0, 20.0, -30.0])
+    f = cd.load_distribution(system, state, f_o)
+    W = cd.grasp_map(system, state)
+    assert_rel(W.T @ f.ravel(), f_o, what="Wᵀ f = f_o")
+    # a pure force on a symmetric two-arm grasp is shared equally
+    f = cd.load_distribution(system, state, np.array([0, 0, 0, 0, 0, -100.0]))
+    assert_rel(f[:, 5], [-50.0, -50.0], rtol=1e-6, what="equal share")
+    squeeze = np.zeros((2, 6))                # the grippers push the module's sides in ±y
+    squeeze[0, 4], squeeze[1, 4] = -40.0, 40.0
+    g = cd.load_distribution(system, state, f_o, internal_wrenches=squeeze)
+    assert_rel(W.T @ g.ravel(), f_o, what="squeeze leaves the resultant")
+    assert_rel(cd.internal_wrenches(system, state, g), squeeze, rtol=1e-6, scale=40.0,
+               what="internal part recovered")
