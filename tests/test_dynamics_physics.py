@@ -81,6 +81,21 @@ def test_consistent_accelerations_realise_the_payload_motion(base, mode):
         assert_rel(fwd.base_acc, ab, rtol=1e-8, what="base acc")
 
 
+def test_known_thrust_free_flying_helpers():
+    """Base acceleration solved under a given thruster wrench (free-flying, wrench known)."""
+    rng = np.random.default_rng(12)
+    case = make_case(rng, random_description(rng, [7, 7], gravity=True))
+    s, st = case.system, case.state
+    fb = rng.normal(size=6) * 30.0
+    a_o = rng.normal(size=6)
+    qdd, ab = cd.consistent_accelerations(s, st, a_o, base_wrench=fb)
+    inv = cd.inverse_dynamics(s, st, qdd, base_wrench=fb)
+    assert_rel(inv.base_acc, ab, what="base acc")
+    assert_rel(inv.base_wrench, fb, rtol=1e-8, what="the known wrench is what the base gets")
+    fwd = cd.forward_dynamics(s, st, inv.tau, base_wrench=fb)
+    assert_rel(fwd.payload_acc, a_o, rtol=1e-8, what="payload acc")
+
+
 def test_consistent_accelerations_reports_unreachable_motion():
     rng = np.random.default_rng(8)
     case = make_case(rng, random_description(rng, [3, 3], base="fixed"))

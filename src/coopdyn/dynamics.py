@@ -115,8 +115,8 @@ def forward_dynamics(system, state: State, tau, base_wrench=None, *,
                            regular=status == _fd.STATUS_OK)
 
 
-def inverse_dynamics(system, state: State, qdd, base_acc=None,
-                     internal_wrenches=None) -> InverseDynamics:
+def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches=None, *,
+                     base_wrench=None) -> InverseDynamics:
     """Closed-chain inverse dynamics with load distribution (Eq. 8–18).
 
     qdd : (n,) closure-consistent joint accelerations (see :func:`consistent_accelerations`).
@@ -127,27 +127,33 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None,
         origin); its null-space part (``Wᵀ f = 0``) is added to the least-norm distribution
         of the payload wrench (:mod:`coopdyn.algorithms.distribution`). It changes ``tau``
         and ``ee_wrenches``, never the motion.
+    base_wrench : (6,) a known thruster wrench (base frame) when ``base_acc`` is None: the
+        base acceleration is then solved under it (default zero, free-floating).
     """
     check_state(system, state)
     m = system.model
     qdd = check_vector("qdd", qdd, m.n_joints)
     solve_base = base_acc is None
     ab = np.zeros(6) if solve_base else check_vector("base_acc", base_acc, 6)
+    known = np.zeros(6) if base_wrench is None or not solve_base else check_vector(
+        "base_wrench", base_wrench, 6)
     Rb, pb, Vb = _base(state)
     tau, fb, ab, a_o, f_e, res = _id.closed_chain_inverse(
-        m.bodies, m.arms, m.system, state.q, state.qd, Rb, pb, Vb, qdd, ab, solve_base,
+        m.bodies, m.arms, m.system, state.q, state.qd, Rb, pb, Vb, qdd, ab, solve_base, known,
         _ee(system, internal_wrenches))
     return InverseDynamics(tau=tau, ee_wrenches=f_e, base_acc=ab, base_wrench=fb,
                            payload_acc=a_o, closure_residual=res)
 
 
 def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *,
-                             qdd_preferred=None) -> tuple[np.ndarray, np.ndarray]:
+                             qdd_preferred=None, base_wrench=None) -> tuple[np.ndarray, np.ndarray]:
     """Joint and base accelerations that give the payload the acceleration ``payload_acc``.
 
     payload_acc : (6,) ``[ω̇; a_com]``, world. base_acc : (6,) for a free-flying base
     (body-frame twist derivative); None: free-floating (the base reacts, zero base wrench).
     qdd_preferred : (n,) for redundant arms, the solution nearest to it (default zeros).
+    base_wrench : (6,) a known thruster wrench (base frame) under which the base reacts when
+        ``base_acc`` is None (default zero).
     Returns ``(qdd (n,), base_acc (6,))``. Raises ValueError if the arms cannot follow
     (least-squares residual above 1e-8 of the demand).
     """
@@ -164,9 +170,10 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
         mode, ab = _cons.FREE_FLYING, check_vector("base_acc", base_acc, 6)
     pref = np.zeros(m.n_joints) if qdd_preferred is None else check_vector(
         "qdd_preferred", qdd_preferred, m.n_joints)
+    known = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
     Rb, pb, Vb = _base(state)
     qdd, ab, res = _cons.accelerations_for_payload(m.bodies, m.arms, m.system, state.q, state.qd,
-                                                   Rb, pb, Vb, a_o, ab, mode, pref)
+                                                   Rb, pb, Vb, a_o, ab, known, mode, pref)
     scale = max(1.0, float(np.abs(a_o).max()))
     if np.abs(res).max() > 1e-8 * scale:
         raise ValueError(f"consistent_accelerations: the arms cannot give the payload this "

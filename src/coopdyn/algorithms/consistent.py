@@ -3,8 +3,8 @@
 Every arm must give its end-effector the acceleration the payload's motion implies
 (Eq. 16 differentiated): ``J_j ν̇ + J̇_j ν = W_j a_o + Ẇ_j v_o``. Fixed base: ``a_b = 0``;
 free-flying: ``a_b`` given; free-floating: ``a_b`` follows from the base row of the
-equations of motion with zero base wrench (Eq. 12 with Eq. 17–18),
-``a_b = −H_bb⁻¹ (C_b + H_bq q̈ + Bᵀ f_o)``, which leaves a linear system in ``q̈`` alone.
+equations of motion under a known base wrench (Eq. 12 with Eq. 17–18),
+``a_b = H_bb⁻¹ (f_b − C_b − H_bq q̈ − Bᵀ f_o)``, which leaves a linear system in ``q̈`` alone.
 Redundant arms take the least change from a preferred ``q̈``; arms that cannot follow
 take the least-squares fit (the residual is returned).
 """
@@ -29,10 +29,11 @@ FREE_FLOATING = 2
 
 @jit
 def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_acc, base_acc,
-                              mode, qdd_preferred):
+                              base_wrench, mode, qdd_preferred):
     """``(qdd (n,), base_acc (6,), residual (6m,))`` realising ``payload_acc`` ``[ω̇; a_com]`` (world).
 
-    mode: FIXED, FREE_FLYING (``base_acc`` given, body-frame twist derivative) or FREE_FLOATING.
+    mode: FIXED, FREE_FLYING (``base_acc`` given, body-frame twist derivative) or FREE_FLOATING
+    (the base reacts to the arms under the known ``base_wrench`` (6,), zero when none).
     """
     n = bodies.shape[0]
     m = arms.shape[0]
@@ -66,7 +67,7 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
                       np.zeros((0, 6)))
         B = np.empty((6, 6))
         base_twist_map_into(Rb, pb, p_o, B)
-        c0 = Cb + B.T @ payload_wrench(system, I_o, payload_acc, b_o)
+        c0 = Cb + B.T @ payload_wrench(system, I_o, payload_acc, b_o) - base_wrench
         Hbb_inv = np.linalg.inv(H[:6, :6])
         Hbq = np.ascontiguousarray(H[:6, 6:])
         Jq = Jq - Jb @ (Hbb_inv @ Hbq)          # a_b = −H_bb⁻¹ (c0 + H_bq q̈)

@@ -3,7 +3,7 @@
 Given closure-consistent ``q̈`` (and, free-flying, the base acceleration), find the joint
 torques, the base wrench or base acceleration, and the end-effector wrenches.
 
-Free-floating (zero base wrench): the payload is rigidly carried by arm 0's end-effector,
+Free-floating (zero base wrench, or a known thruster wrench ``f_b``): the payload is rigidly carried by arm 0's end-effector,
 so its acceleration is affine in the base acceleration, ``a_o = a_o⁰ + B a_b`` with ``B``
 the base → payload-COM map. The base row of Eq. 12 with Eq. 16–18 (``J_bᵀ f_e = Bᵀ f_o``)
 then gives six equations in ``a_b`` alone:
@@ -67,11 +67,13 @@ def payload_wrench(system, I_o, a_o, b_o):
 
 
 @jit
-def closed_chain_inverse(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc, solve_base, f_int):
+def closed_chain_inverse(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc, solve_base,
+                         base_wrench, f_int):
     """Inverse dynamics of the closed chain.
 
     base_acc (6,) the base-twist derivative, used when ``solve_base`` is False (free-flying;
-    zeros for a fixed base). solve_base True: free-floating, zero base wrench, base_acc solved.
+    zeros for a fixed base). solve_base True: the base acceleration is solved for the given
+    ``base_wrench`` (6,) (zero: free-floating).
     f_int (m, 6) requested internal wrenches or (0, 6).
     Returns ``(tau (n,), base_wrench (6,), base_acc (6,), payload_acc (6,), ee_f (m, 6),
     residual (m, 6))``; residual is the acceleration-level closure error of each arm (zero
@@ -91,7 +93,7 @@ def closed_chain_inverse(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc,
     if not s.has_payload:
         if solve_base and not s.fixed_base:
             ab = _free_floating_base_acc(bodies, arms, system, E, r, Rw, Vb, a0, v, a, tau,
-                                         np.zeros((6, 6)), np.zeros(6))
+                                         np.zeros((6, 6)), -base_wrench)
             a0 = gravity_shifted_base_acceleration(system, Rb, ab)
             accelerations_into(bodies, E, r, v, a0, qd, qdd, a)
         fb = rnea_sweep(bodies, arms, system, E, r, Rw, Vb, a0, v, a, np.zeros((0, 6)), tau)
@@ -109,7 +111,8 @@ def closed_chain_inverse(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc,
         for k in range(3):
             M_o[3 + k, 3 + k] = s.payload_mass
         ab = _free_floating_base_acc(bodies, arms, system, E, r, Rw, Vb, a0, v, a, tau,
-                                     B.T @ M_o @ B, B.T @ payload_wrench(system, I_o, a_o, b_o))
+                                     B.T @ M_o @ B,
+                                     B.T @ payload_wrench(system, I_o, a_o, b_o) - base_wrench)
         a_o = a_o + B @ ab
         a0 = gravity_shifted_base_acceleration(system, Rb, ab)
         accelerations_into(bodies, E, r, v, a0, qd, qdd, a)
@@ -125,7 +128,7 @@ def closed_chain_inverse(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc,
 @jit
 def _free_floating_base_acc(bodies, arms, system, E, r, Rw, Vb, a0, v, a, tau, extra_inertia,
                             extra_force):
-    """Base acceleration (6,) with zero base wrench: ``(H_bb + extra) a_b = −r_tree − extra_force``."""
+    """Base acceleration (6,): ``(H_bb + extra) a_b = −r_tree − extra_force`` (Eq. 12)."""
     n = bodies.shape[0]
     r_tree = rnea_sweep(bodies, arms, system, E, r, Rw, Vb, a0, v, a, np.zeros((0, 6)), tau)
     mc, hc, Ic = composite_inertias(bodies, system, E, r)
