@@ -15,6 +15,7 @@ from scipy.linalg import null_space
 from scipy.spatial.transform import Rotation
 
 import coopdyn as cd
+from coopdyn.model.compiled import PRISMATIC
 from coopdyn.model.description import (
     DH, Arm, Base, Description, Grasp, Inertia, Link, Payload, Pose,
 )
@@ -79,11 +80,10 @@ class Case:
 
 
 def sample_joints(rng, description: Description) -> np.ndarray:
-    q = []
-    for arm in description.arms:
-        for link in arm.links:
-            q.append(rng.uniform(-0.3, 0.3) if link.joint == "prismatic" else rng.uniform(-2.0, 2.0))
-    return np.array(q)
+    """(n,) random joints, base to tip and arm by arm: ±0.3 m prismatic, ±2 rad revolute."""
+    types = cd.System(replace(description, payload=None)).model.bodies["joint_type"]
+    return np.array([rng.uniform(-0.3, 0.3) if t == PRISMATIC else rng.uniform(-2.0, 2.0)
+                     for t in types])
 
 
 def close_by_construction(rng, description: Description, q, base_position, base_quaternion):
@@ -103,26 +103,18 @@ def close_by_construction(rng, description: Description, q, base_position, base_
     return replace(description, payload=replace(description.payload, grasps=tuple(grasps))), base_pose
 
 
-def make_case(rng, description: Description, *, zero_momentum: bool = False,
-              speed: float = 1.0) -> Case:
-    """A closed configuration and random closure-consistent rates (Pinocchio null space)."""
-    q = sample_joints(rng, description)
+def case_at(rng, description: Description, state: cd.State, *, zero_momentum: bool = False,
+            speed: float = 1.0) -> Case:
+    """The Pinocchio twin at ``state``'s (closed) configuration, with fresh random rates
+    in the null space of Pinocchio's closure Jacobian (and of its centroidal map, if asked)."""
     fixed = description.base.fixed
-    base_position = rng.uniform(-1, 1, 3)
-    base_quaternion = Rotation.random(random_state=rng).as_quat()
-    base_pose = pin.XYZQUATToSE3(np.concatenate([base_position, base_quaternion])).homogeneous
-    if description.payload is not None:
-        description, base_pose = close_by_construction(rng, description, q, base_position,
-                                                       base_quaternion)
-    ref = build_reference(description, base_pose=base_pose)
+    ref = build_reference(description, base_pose=state.base_pose if fixed else None)
     T_o = None
     if description.payload is not None:
-        pin.framesForwardKinematics(ref.model, ref.data,
-                                    ref.configuration(base_position, base_quaternion, q,
-                                                      np.eye(4)))
-        T_e0 = ref.data.oMf[ref.ee_frames[0]]
-        T_o = (T_e0 * ref.grasp_placements[0].inverse()).homogeneous
-    pin_q = ref.configuration(base_position, base_quaternion, q, T_o)
+        pin.framesForwardKinematics(ref.model, ref.data, ref.configuration(
+            state.base_position, state.base_quaternion, state.q, np.eye(4)))
+        T_o = (ref.data.oMf[ref.ee_frames[0]] * ref.grasp_placements[0].inverse()).homogeneous
+    pin_q = ref.configuration(state.base_position, state.base_quaternion, state.q, T_o)
     constraints = []
     if description.payload is not None:
         constraints.append(ref.closure_constraint_jacobian(pin_q))
@@ -134,10 +126,24 @@ def make_case(rng, description: Description, *, zero_momentum: bool = False,
     else:
         pin_v = rng.normal(size=ref.nv) * speed
     base_twist, qd, _ = ref.split_velocity(pin_v)
-    state = cd.State(base_position=base_position, base_quaternion=base_quaternion,
-                     base_twist=base_twist if not fixed else np.zeros(6), q=q, qd=qd)
+    state = state.replace(base_twist=base_twist if not fixed else np.zeros(6), qd=qd)
     return Case(system=cd.System(description), state=state, ref=ref, pin_q=pin_q, pin_v=pin_v,
                 payload_pose=T_o)
+
+
+def make_case(rng, description: Description, *, q=None, zero_momentum: bool = False,
+              speed: float = 1.0) -> Case:
+    """Random joints (or ``q``) and base pose, grasps chosen so every loop closes, and random
+    closure-consistent rates. Works for DH and URDF arms alike."""
+    q = sample_joints(rng, description) if q is None else np.asarray(q, float)
+    base_position = rng.uniform(-1, 1, 3)
+    base_quaternion = Rotation.random(random_state=rng).as_quat()
+    if description.payload is not None:
+        description, _ = close_by_construction(rng, description, q, base_position,
+                                               base_quaternion)
+    state = cd.State(base_position=base_position, base_quaternion=base_quaternion,
+                     base_twist=np.zeros(6), q=q, qd=np.zeros(len(q)))
+    return case_at(rng, description, state, zero_momentum=zero_momentum, speed=speed)
 
 
 def assert_rel(actual, expected, rtol: float = 1e-9, scale: float | None = None, what: str = ""):

@@ -12,15 +12,21 @@ from tests.reference.pinocchio_dynamics import (
 )
 from tests.reference.pinocchio_model import build_reference
 from tests.systems import CONFIGS, assert_rel, make_case, random_description
+from tests.urdf_cases import CASE_NAMES, build_case
 
 GRAVITY = [False, True]
 CASES = [(seed, cfg, g) for seed in range(2) for cfg in CONFIGS for g in GRAVITY]
 IDS = [f"seed{s}-{'x'.join(map(str, c[0]))}-{c[1]}-p{c[2]}-{'g' if g else 'zg'}" for s, c, g in CASES]
+URDF = [name for name in CASE_NAMES if not name.endswith("free")]
 
 
-@pytest.fixture(params=CASES, ids=IDS)
-def case(request):
-    seed, (joints, base, prismatic), gravity = request.param
+@pytest.fixture(params=CASES + [("urdf", name, True) for name in URDF],
+                ids=IDS + [f"urdf-{name}" for name in URDF])
+def case(request, tmp_path):
+    seed, config, gravity = request.param
+    if seed == "urdf":                       # Panda, UR5, mixed DH + URDF, random URDFs
+        return build_case(config, seed=1, directory=tmp_path, gravity=gravity)
+    joints, base, prismatic = config
     rng = np.random.default_rng(2000 + seed)
     desc = random_description(rng, joints, base=base, prismatic=prismatic, gravity=gravity)
     return make_case(rng, desc)

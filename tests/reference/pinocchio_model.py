@@ -17,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from coopdyn.model.description import Arm, Description, UrdfArm
+from tests.reference.pinocchio_urdf import pinocchio_urdf_loader
 
 
 def _se3_pose(pose) -> pin.SE3:
@@ -138,7 +139,7 @@ class PinocchioReference:
 
 
 def build_reference(description: Description, base_pose: np.ndarray | None = None,
-                    urdf_loader=None) -> PinocchioReference:
+                    urdf_loader=pinocchio_urdf_loader) -> PinocchioReference:
     """Pinocchio model of ``description``; ``base_pose`` (4, 4) places a fixed base in the world."""
     model = pin.Model()
     model.gravity = pin.Motion(np.array(description.gravity, float), np.zeros(3))

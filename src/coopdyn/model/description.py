@@ -9,7 +9,7 @@ whether the description comes from a file or from Python.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Annotated, Literal, Union
 
 import numpy as np

@@ -65,7 +65,6 @@ def parse_description(data: Any, *, source: str | None = None, prefix: str = "")
 
 def _model_error(error: dict, source: str | None, prefix: str) -> ModelError:
     loc = tuple(p for p in error["loc"] if p not in _UNION_TAGS)
-    field = format_location(loc)
     inner = (error.get("ctx") or {}).get("error")
     if isinstance(inner, ModelError):
         return inner.located(source=source, prefix=format_location(((prefix,) if prefix else ()) + loc))
