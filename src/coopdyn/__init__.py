@@ -8,7 +8,7 @@ free-flying or fixed base, rigidly holding one common payload.
 >>> system = cd.examples.load("dual_arm_servicer")
 """
 
-from coopdyn import examples
+from coopdyn import control, examples
 from coopdyn.kinematics import (
     ClosureError,
     Kinematics,
@@ -41,6 +41,7 @@ from coopdyn.dynamics import (
     rnea,
 )
 from coopdyn.model import ModelError, System, load_system
+from coopdyn.simulation import Trajectory, WrenchProfile, simulate
 from coopdyn.state import State
 
 __version__ = "0.1.0"
@@ -49,8 +50,8 @@ __all__ = [
     "ClosureError", "ForwardDynamics", "InverseDynamics", "Kinematics", "ModelError", "State",
     "System", "__version__", "aba", "consistent_accelerations", "forward_dynamics", "grasp_map",
     "internal_wrenches", "inverse_dynamics", "load_distribution", "mass_matrix",
-    "nonlinear_effects", "rnea",
-    "base_twist_from_momentum", "close_chain", "constraint_jacobian", "ee_jacobians",
+    "nonlinear_effects", "rnea", "simulate", "Trajectory", "WrenchProfile",
+    "base_twist_from_momentum", "control", "close_chain", "constraint_jacobian", "ee_jacobians",
     "ee_twists", "examples", "forward_kinematics", "generalized_jacobian", "kinetic_energy",
     "link_velocities", "load_system", "momentum", "momentum_matrix", "payload_twist",
     "project_velocity",

@@ -1,0 +1,84 @@
+"""Payload pose paths through waypoints: minimum-jerk timing, orientation on SO(3).
+
+Between waypoints ``k`` and ``k+1`` the path follows the minimum-jerk profile
+``s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`` (the quintic with zero velocity and acceleration at both
+ends), the position on the straight line and the orientation on the geodesic
+``R(s) = R_k exp(s û)``, ``u = log(R_kᵀ R_{k+1})``. The world angular velocity is then
+``ω = R_k u ṡ`` and its derivative ``R_k u s̈``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from coopdyn.spatial import homogeneous, rpy_to_rotation, so3_exp, so3_log
+
+
+def minimum_jerk(tau: float) -> tuple[float, float, float]:
+    """``(s, ds/dτ, d²s/dτ²)`` of the minimum-jerk profile at ``τ ∈ [0, 1]``."""
+    t2 = tau * tau
+    return (t2 * tau * (10 - 15 * tau + 6 * t2), 30 * t2 * (1 - 2 * tau + t2),
+            60 * tau * (1 - 3 * tau + 2 * t2))
+
+
+@dataclass(frozen=True, eq=False)
+class PosePath:
+    """A pose trajectory through waypoints (world frame).
+
+    times : (K,) strictly increasing, s. poses : (K, 4, 4) payload poses at those times.
+    Before the first and after the last waypoint the pose holds.
+    """
+
+    times: np.ndarray
+    poses: np.ndarray
+
+    def __post_init__(self):
+        t = np.array(self.times, dtype=np.float64).reshape(-1)
+        T = np.array(self.poses, dtype=np.float64).reshape(-1, 4, 4)
+        if t.shape[0] < 1 or t.shape[0] != T.shape[0]:
+            raise ValueError("PosePath needs one pose per waypoint time (at least one)")
+        if np.any(np.diff(t) <= 0.0):
+            raise ValueError("PosePath.times must be strictly increasing")
+        for name, a in (("times", t), ("poses", T)):
+            a.flags.writeable = False
+            object.__setattr__(self, name, a)
+
+    @classmethod
+    def from_waypoints(cls, waypoints) -> "PosePath":
+        """From ``[(t, xyz, rpy), ...]`` (s, m, rad; URDF roll-pitch-yaw)."""
+        times = [w[0] for w in waypoints]
+        poses = [homogeneous(rpy_to_rotation(np.asarray(w[2], float)), np.asarray(w[1], float))
+                 for w in waypoints]
+        return cls(times=times, poses=poses)
+
+    @classmethod
+    def hold(cls, pose) -> "PosePath":
+        """A path that stays at ``pose`` (4, 4)."""
+        return cls(times=[0.0], poses=[pose])
+
+    @property
+    def duration(self) -> float:
+        """Time of the last waypoint, s."""
+        return float(self.times[-1])
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(pose (4, 4), twist (6,) [ω; v], acceleration (6,) [ω̇; a])`` at ``t``, world."""
+        times, poses = self.times, self.poses
+        if t <= times[0] or times.shape[0] == 1:
+            return poses[0].copy(), np.zeros(6), np.zeros(6)
+        if t >= times[-1]:
+            return poses[-1].copy(), np.zeros(6), np.zeros(6)
+        k = int(np.searchsorted(times, t, side="right") - 1)
+        span = times[k + 1] - times[k]
+        s, ds, dds = minimum_jerk((t - times[k]) / span)
+        Ta, Tb = poses[k], poses[k + 1]
+        Ra = Ta[:3, :3]
+        u = so3_log(np.ascontiguousarray(Ra.T @ Tb[:3, :3]))
+        dp = Tb[:3, 3] - Ta[:3, 3]
+        pose = homogeneous(Ra @ so3_exp(s * u), Ta[:3, 3] + s * dp)
+        axis = Ra @ u
+        twist = np.concatenate([axis * ds, dp * ds]) / span
+        acc = np.concatenate([axis * dds, dp * dds]) / (span * span)
+        return pose, twist, acc

@@ -1,0 +1,83 @@
+"""Co-operative payload tracking: computed torque at the payload level with load
+distribution and internal-wrench (squeeze) regulation, for every base mode.
+
+Each step: the payload's commanded acceleration
+``a* = a_ref + K_d (v_ref − v) + K_p e`` (``e`` the pose error, world), the closure-
+consistent joint accelerations that realise it (:func:`coopdyn.consistent_accelerations`;
+the base reacts as the dynamics dictate, under the thrust of an optional base
+controller), then the torques by inverse dynamics (:func:`coopdyn.inverse_dynamics`) with
+the least-norm load distribution plus the squeeze set point. Redundant arms resolve their
+self-motion toward a posture: ``q̈_preferred = k_p,null (q_posture − q) − k_d,null q̇``
+(the least change from it that still realises ``a*``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coopdyn.control.gains import second_order
+from coopdyn.control.path import PosePath
+from coopdyn.dynamics import consistent_accelerations, inverse_dynamics
+from coopdyn.kinematics import forward_kinematics, payload_twist
+from coopdyn.spatial import pose_error
+
+
+class PayloadTracking:
+    """Make the payload follow ``path`` (a :class:`PosePath`).
+
+    bandwidth, attitude_bandwidth : closed-loop bandwidths (rad/s) of position and attitude.
+    squeeze : (m, 6) internal wrench set point ``[n; f]`` per grasp, in the **payload** frame
+        (e.g. ``±f`` along the line between two grasps); its null-space part is applied.
+    base_controller : for a free-flying base, a controller whose base wrench is applied and
+        accounted for (e.g. :class:`~coopdyn.control.BaseStationKeeping`).
+    posture : (n,) joint posture that redundant arms keep in their null space (default: the
+        model's home). null_bandwidth : rad/s of that null-space regulation.
+    """
+
+    def __init__(self, system, path: PosePath, *, bandwidth: float = 2.0,
+                 attitude_bandwidth: float | None = None, squeeze=None, base_controller=None,
+                 posture=None, null_bandwidth: float = 1.0):
+        if not system.has_payload:
+            raise ValueError("payload tracking needs a payload")
+        self.system = system
+        self.path = path
+        self.kp, self.kd = second_order(bandwidth)
+        self.kp_ang, self.kd_ang = second_order(attitude_bandwidth or bandwidth)
+        self.squeeze = None if squeeze is None else np.asarray(squeeze, float).reshape(system.n_arms, 6)
+        self.base_controller = base_controller
+        self.posture = system.model.home.copy() if posture is None else \
+            np.asarray(posture, float).reshape(system.n_joints)
+        self.kp_null, self.kd_null = second_order(null_bandwidth)
+
+    def reference(self, t):
+        """The desired payload pose (4, 4) at ``t``."""
+        return self.path.sample(t)[0]
+
+    def command(self, t, state) -> np.ndarray:
+        """The commanded payload acceleration ``a*`` (6,) ``[ω̇; a_com]``, world."""
+        T_ref, V_ref, A_ref = self.path.sample(t)
+        T = forward_kinematics(self.system, state).payload_pose
+        e = pose_error(T, T_ref)
+        e_v = V_ref - payload_twist(self.system, state)
+        a = A_ref.copy()
+        a[:3] += self.kd_ang * e_v[:3] + self.kp_ang * e[:3]
+        a[3:] += self.kd * e_v[3:] + self.kp * e[3:]
+        return a
+
+    def internal_wrenches(self, state) -> np.ndarray | None:
+        """The squeeze set point (m, 6) rotated into the world frame."""
+        if self.squeeze is None:
+            return None
+        R = forward_kinematics(self.system, state).payload_pose[:3, :3]
+        return np.concatenate([self.squeeze[:, :3] @ R.T, self.squeeze[:, 3:] @ R.T], axis=1)
+
+    def __call__(self, t, state):
+        fb = None
+        if self.base_controller is not None and not self.system.fixed_base:
+            fb = self.base_controller(t, state)[1]
+        preferred = self.kp_null * (self.posture - state.q) - self.kd_null * state.qd
+        qdd, _ = consistent_accelerations(self.system, state, self.command(t, state),
+                                          qdd_preferred=preferred, base_wrench=fb)
+        inv = inverse_dynamics(self.system, state, qdd, internal_wrenches=self.internal_wrenches(state),
+                               base_wrench=fb)
+        return inv.tau, fb

@@ -1,0 +1,95 @@
+"""Resolved-rate control through the generalized Jacobian (free-floating, Eq. 6–7).
+
+Joint rates from a desired end-effector or payload twist,
+``q̇* = J*ᵀ (J* J*ᵀ + λ² 1)⁻¹ (v* − v_P)``, damped least squares with ``λ`` growing near
+singularities; ``v_P = J_b A_b⁻¹ P₀`` is the drift a non-zero momentum adds (slip 7).
+A velocity loop then realises ``q̇*`` by inverse dynamics: the payload's acceleration
+``K_v (v_o* − v_o)`` for a closed chain (consistent by construction), or
+``q̈ = K_v (q̇* − q̇)`` for free arms.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coopdyn.control.path import PosePath
+from coopdyn.dynamics import consistent_accelerations, inverse_dynamics
+from coopdyn.kinematics import (
+    ee_jacobians, forward_kinematics, generalized_jacobian, momentum, momentum_matrix,
+    payload_twist,
+)
+from coopdyn.spatial import pose_error
+
+
+def damped_pseudo_inverse_apply(J: np.ndarray, v: np.ndarray, damping: float,
+                                threshold: float) -> np.ndarray:
+    """``Jᵀ (J Jᵀ + λ² 1)⁻¹ v`` with ``λ² = damping² (1 − (σ_min/threshold)²)`` below ``threshold``."""
+    sigma_min = np.linalg.svd(J, compute_uv=False).min(initial=np.inf)
+    lam2 = 0.0 if sigma_min >= threshold else damping ** 2 * (1.0 - (sigma_min / threshold) ** 2)
+    return J.T @ np.linalg.solve(J @ J.T + (lam2 + 1e-12) * np.eye(J.shape[0]), v)
+
+
+class ResolvedRate:
+    """Track a twist (or a pose path) of the payload or of one arm's end-effector.
+
+    target : ``"payload"``, or an arm name for systems without a payload. twist : callable ``t → (6,)`` world ``[ω; v]``
+    (for the payload ``v`` is the COM velocity; for an arm, the EE origin's), or a
+    :class:`PosePath` followed with pose feedback ``gain`` (1/s). velocity_gain : 1/s of
+    the inner velocity loop. damping, threshold : damped least squares (see above).
+    """
+
+    def __init__(self, system, twist, *, target: str = "payload", gain: float = 1.0,
+                 velocity_gain: float = 20.0, damping: float = 0.05, threshold: float = 0.05):
+        if system.fixed_base:
+            raise ValueError("resolved-rate control through J* is for a free-floating base")
+        if target == "payload" and not system.has_payload:
+            raise ValueError("target 'payload' needs a payload")
+        if target != "payload" and system.has_payload:
+            raise ValueError("with a payload the arms move together: use target='payload'")
+        self.system = system
+        self.arm = None if target == "payload" else system.arm_index(target)
+        self.twist = twist
+        self.gain, self.velocity_gain = float(gain), float(velocity_gain)
+        self.damping, self.threshold = float(damping), float(threshold)
+
+    def reference(self, t):
+        if isinstance(self.twist, PosePath) and self.arm is None:
+            return self.twist.sample(t)[0]
+        return None
+
+    def _current_pose(self, state):
+        kin = forward_kinematics(self.system, state)
+        return kin.payload_pose if self.arm is None else kin.ee_poses[self.arm]
+
+    def desired_twist(self, t, state) -> np.ndarray:
+        """``v*`` (6,), world: the path's twist plus pose feedback, or the given twist."""
+        if isinstance(self.twist, PosePath):
+            T_ref, V_ref, _ = self.twist.sample(t)
+            return V_ref + self.gain * pose_error(self._current_pose(state), T_ref)
+        return np.asarray(self.twist(t), float).reshape(6)
+
+    def joint_rates(self, t, state) -> np.ndarray:
+        """``q̇*`` (n,) through the generalized Jacobian, damped least squares."""
+        s = self.system
+        J = generalized_jacobian(s, state)
+        A_b = momentum_matrix(s, state)[0]
+        drift = ee_jacobians(s, state)[0] @ np.linalg.solve(A_b, momentum(s, state))
+        v = self.desired_twist(t, state)
+        if self.arm is None:
+            kin = forward_kinematics(s, state)
+            r = kin.ee_poses[:, :3, 3] - kin.payload_pose[:3, 3]
+            v_ee = np.concatenate([np.concatenate([v[:3], v[3:] + np.cross(v[:3], rj)]) for rj in r])
+            return damped_pseudo_inverse_apply(J, v_ee - drift, self.damping, self.threshold)
+        rows = slice(6 * self.arm, 6 * self.arm + 6)
+        return damped_pseudo_inverse_apply(J[rows], v - drift[rows], self.damping, self.threshold)
+
+    def __call__(self, t, state):
+        s = self.system
+        qd_star = self.joint_rates(t, state)
+        qdd_pref = self.velocity_gain * (qd_star - state.qd)
+        if s.has_payload:
+            a_o = self.velocity_gain * (self.desired_twist(t, state) - payload_twist(s, state))
+            qdd, _ = consistent_accelerations(s, state, a_o, qdd_preferred=qdd_pref)
+        else:
+            qdd = qdd_pref
+        return inverse_dynamics(s, state, qdd).tau, None

@@ -1,0 +1,55 @@
+"""Base station-keeping for a free-flying base: a saturated PD on the base pose."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coopdyn.control.gains import second_order
+from coopdyn.spatial import quat_to_rotation, so3_log
+
+
+class BaseStationKeeping:
+    """Thruster wrench that holds the base at a target pose.
+
+    In the base frame: ``f = K_p,lin M e_p − K_d,lin M v_b`` and
+    ``n = K_p,ang J e_R − K_d,ang J ω_b``, with ``e_p = R_bᵀ (p* − p_b)``,
+    ``e_R = log(R_bᵀ R*)``, ``M`` the total mass and ``J`` the system's inertia about the
+    base (diagonal of the base block of the joint-space inertia) so the gains are
+    bandwidths (rad/s). Each axis saturates at ``max_force`` (N) and ``max_torque`` (N·m),
+    as on/off thruster pairs do. Returns no joint torques.
+    """
+
+    def __init__(self, system, target_position=None, target_quaternion=None, *,
+                 bandwidth: float = 0.5, attitude_bandwidth: float | None = None,
+                 max_force: float = 50.0, max_torque: float = 20.0, initial_state=None):
+        if system.fixed_base:
+            raise ValueError("station keeping needs a floating base")
+        if initial_state is not None:
+            target_position = initial_state.base_position if target_position is None else target_position
+            target_quaternion = initial_state.base_quaternion if target_quaternion is None else target_quaternion
+        self.system = system
+        self.p_ref = np.asarray(target_position, float).reshape(3)
+        self.R_ref = quat_to_rotation(np.asarray(target_quaternion, float).reshape(4))
+        self.kp_lin, self.kd_lin = second_order(bandwidth)
+        self.kp_ang, self.kd_ang = second_order(attitude_bandwidth or bandwidth)
+        self.mass = system.total_mass
+        self.max_force = float(max_force)
+        self.max_torque = float(max_torque)
+        self._inertia = None
+
+    def _attitude_inertia(self, state):
+        if self._inertia is None:   # the system's rotational inertia about the base, once
+            from coopdyn.dynamics import mass_matrix
+            self._inertia = np.diag(mass_matrix(self.system, state))[:3].copy()
+        return self._inertia
+
+    def __call__(self, t, state):
+        R = state.base_rotation
+        e_p = R.T @ (self.p_ref - state.base_position)
+        e_R = so3_log(np.ascontiguousarray(R.T @ self.R_ref))
+        w, v = state.base_twist[:3], state.base_twist[3:]
+        f = self.mass * (self.kp_lin * e_p - self.kd_lin * v)
+        n = self._attitude_inertia(state) * (self.kp_ang * e_R - self.kd_ang * w)
+        wrench = np.concatenate([np.clip(n, -self.max_torque, self.max_torque),
+                                 np.clip(f, -self.max_force, self.max_force)])
+        return np.zeros(self.system.n_joints), wrench

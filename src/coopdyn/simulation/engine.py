@@ -1,0 +1,307 @@
+"""``simulate``: time integration of the closed chain with controllers in the loop.
+
+The state integrates on SE(3) × Rⁿ (the base quaternion is renormalised after each step),
+the closure is projected back after each step (positions by damped Newton, velocities in
+the kinetic-energy metric, which keeps the momentum), and a fault stops the run with a
+diagnostic while keeping the trajectory so far.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from coopdyn.algorithms.constrained import STATUS_OK
+from coopdyn.dynamics import forward_dynamics
+from coopdyn.kinematics import forward_kinematics
+from coopdyn.simulation import integrators as _int
+from coopdyn.simulation.diagnostics import row_diagnostics
+from coopdyn.simulation.profile import WrenchProfile
+from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
+from coopdyn.simulation.trajectory import Trajectory
+from coopdyn.state import State, check_state
+
+METHODS = ("rk4", "rk45", "dop853")
+CHUNK = 250  # compiled steps between progress reports and interrupt checks (no controller)
+
+
+def baumgarte_gains(dt: float, omega: float | None = None) -> tuple[float, float]:
+    """Critically damped Baumgarte gains ``(k_p, k_d) = (ω², 2ω)``; default ``ω = 0.1 / dt`` (rad/s)."""
+    w = 0.1 / dt if omega is None else float(omega)
+    return w * w, 2.0 * w
+
+
+def pack_state(state: State) -> np.ndarray:
+    """State vector (13 + 2n,) ``[p_b, quat_b, V_b, q, q̇]`` of :mod:`coopdyn.simulation.integrators`."""
+    return np.concatenate([state.base_position, state.base_quaternion, state.base_twist,
+                           state.q, state.qd])
+
+
+def unpack_state(x: np.ndarray, n: int) -> State:
+    """The :class:`State` of a state vector."""
+    quat = x[3:7] / np.linalg.norm(x[3:7])
+    return State(base_position=x[0:3], base_quaternion=quat, base_twist=x[7:13],
+                 q=x[13:13 + n], qd=x[13 + n:13 + 2 * n])
+
+
+def _profile_arrays(base_wrench):
+    """(times, values, mode, callable or None) of the base-wrench argument."""
+    if base_wrench is None:
+        return np.zeros(0), np.zeros((0, 6)), 0, None
+    if isinstance(base_wrench, WrenchProfile):
+        return base_wrench.times, base_wrench.values, base_wrench.mode, None
+    if callable(base_wrench):
+        return np.zeros(0), np.zeros((0, 6)), 0, base_wrench
+    p = WrenchProfile.constant(base_wrench)
+    return p.times, p.values, p.mode, None
+
+
+def _controller_output(controller, t, state, n):
+    out = controller(t, state)
+    if not (isinstance(out, tuple) and len(out) == 2):
+        raise TypeError("a controller must return (tau, base_wrench)")
+    tau = np.ascontiguousarray(out[0], dtype=np.float64)
+    fb = np.zeros(6) if out[1] is None else np.ascontiguousarray(out[1], dtype=np.float64)
+    if tau.shape != (n,) or fb.shape != (6,):
+        raise ValueError(f"controller returned tau {tau.shape} and base_wrench {fb.shape}; "
+                         f"expected ({n},) and (6,)")
+    return tau, fb
+
+
+class _Run:
+    """Buffers and bookkeeping of one run (internal)."""
+
+    def __init__(self, system, n_steps):
+        m = system.model
+        nx = 13 + 2 * m.n_joints
+        self.X = np.empty((n_steps + 1, nx))
+        self.XD = np.empty((n_steps + 1, nx))
+        self.AO = np.empty((n_steps + 1, 6))
+        self.FE = np.empty((n_steps + 1, m.n_arms, 6))
+        self.FB = np.empty((n_steps + 1, 6))
+        self.TAU = np.zeros((n_steps + 1, m.n_joints))
+        self.rows = 0
+        self.status = _int.OK
+        self.interrupted = False
+
+
+def simulate(system, state: State, duration: float, dt: float = 1e-3,
+             controller: Callable | None = None, base_wrench=None, *, method: str = "rk4",
+             control_period: float | None = None, projection: bool = True,
+             baumgarte: tuple[float, float] | bool | None = None, save_every: int = 1,
+             rtol: float = 1e-9, atol: float = 1e-12, projection_tol: float = 1e-12,
+             failure_tol: float = 1e-6, progress: Callable[[float], None] | None = None) -> Trajectory:
+    """Simulate the closed chain for ``duration`` seconds.
+
+    controller : ``(t, state) -> (tau (n,), base_wrench (6,) or None)``, called every
+        ``control_period`` seconds (default: every step ``dt``) and held in between, as a
+        digital controller is. None: zero torques. Between controller calls the steps run
+        compiled.
+    base_wrench : thruster wrench ``[n; f]`` on the base, base frame: None, a (6,) constant,
+        a :class:`WrenchProfile` (evaluated at the RK4 stage times), or a callable ``t → (6,)``
+        (held over each control period). Summed with the controller's. Ignored for a fixed base.
+    method : ``"rk4"`` (fixed step ``dt``) or ``"rk45"`` / ``"dop853"`` (scipy's error-
+        controlled integrators with ``rtol``, ``atol``; ``dt`` is then the output interval).
+    projection : restore the closure after every step (default). baumgarte : ``(k_p, k_d)``
+        gains, or True for :func:`baumgarte_gains`; off by default.
+    save_every : keep every k-th step (the last one is always kept).
+    progress : called with the completed fraction as the run advances.
+
+    The state must be closed to ``failure_tol`` (use :func:`coopdyn.close_chain`); it is
+    projected once before the first step. A NaN, a closure that projection cannot restore,
+    or a constraint that turns singular stops the run: the returned trajectory then has
+    ``status`` set and a one-line ``message``, and ends at the last good state. Ctrl-C
+    returns what was computed with ``status == "interrupted"``.
+    """
+    check_state(system, state)
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    n_steps = _whole_steps(duration, dt, "duration")
+    every = 1 if control_period is None else _whole_steps(control_period, dt, "control_period")
+    if controller is None and control_period is None:
+        every = CHUNK
+    if int(save_every) < 1:
+        raise ValueError("save_every must be at least 1")
+    if baumgarte is True:
+        baumgarte = baumgarte_gains(dt)
+    kp, kd = (0.0, 0.0) if not baumgarte else (float(baumgarte[0]), float(baumgarte[1]))
+    m = system.model
+    err = float(np.abs(forward_kinematics(system, state).closure_error).max(initial=0.0))
+    if err > failure_tol:
+        raise ValueError(f"the initial state is not closed (closure error {err:.3g} > "
+                         f"{failure_tol:g}); call coopdyn.close_chain first")
+    x0 = pack_state(state)
+    if projection:
+        x0, flag = project_state(m.bodies, m.arms, m.system, x0, projection_tol, failure_tol)
+        if flag == PROJECTION_FAILED:
+            raise ValueError("the initial state could not be projected onto the closure")
+    start = unpack_state(x0, m.n_joints)
+    profile = _profile_arrays(base_wrench)
+    opts = dict(kp=kp, kd=kd, project=projection, proj_tol=projection_tol, fail_tol=failure_tol,
+                allow_redundant=not forward_dynamics(system, start, np.zeros(m.n_joints)).regular)
+    run = _Run(system, n_steps)
+    wall = time.perf_counter()
+    try:
+        x = _loop(system, run, x0, dt, n_steps, every, controller, profile, opts, progress,
+                  method, rtol, atol)
+    except KeyboardInterrupt:
+        run.interrupted = True
+        x = run.X[run.rows - 1] if run.rows else x0
+    if run.status == _int.OK and not run.interrupted:
+        _final_row(system, run, x, n_steps * dt, controller, profile, kp, kd)
+    meta = dict(system=system.name, method=method, dt=dt, duration=duration, steps=n_steps,
+                control_period=every * dt if controller is not None else None,
+                projection=projection, baumgarte=[kp, kd],
+                controller=type(controller).__name__ if controller is not None else None,
+                wall_time=time.perf_counter() - wall)
+    return _trajectory(system, run, dt, save_every, controller, meta)
+
+
+def _whole_steps(span, dt, name) -> int:
+    if not (span > 0 and dt > 0 and np.isfinite(span) and np.isfinite(dt)):
+        raise ValueError(f"{name} and dt must be positive and finite")
+    k = int(round(span / dt))
+    if k < 1 or abs(k * dt - span) > 1e-9 * span:
+        raise ValueError(f"{name} ({span} s) must be a whole number of steps dt ({dt} s)")
+    return k
+
+
+def _command(controller, t, x, n, wfun):
+    """The held command ``(tau, base wrench)`` at ``t``: controller plus callable profile."""
+    if controller is None:
+        tau, fb = np.zeros(n), np.zeros(6)
+    else:
+        tau, fb = _controller_output(controller, t, unpack_state(x, n), n)
+    if wfun is not None:
+        fb = fb + np.asarray(wfun(t), dtype=np.float64).reshape(6)
+    return tau, fb
+
+
+def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progress, method,
+          rtol, atol):
+    """Control periods of ``every`` steps: one command each, the steps compiled in between."""
+    m = system.model
+    wt, wv, wmode, wfun = profile
+    k = 0
+    while k < n_steps:
+        steps = min(every, n_steps - k)
+        tau, fb = _command(controller, k * dt, x, m.n_joints, wfun)
+        sl = slice(k, k + steps)
+        run.TAU[sl] = tau
+        if method == "rk4":
+            rows, status, x = _int.rk4_run(
+                m.bodies, m.arms, m.system, x, k * dt, dt, steps, tau, fb, wt, wv, wmode,
+                opts["kp"], opts["kd"], opts["project"], opts["proj_tol"], opts["fail_tol"],
+                opts["allow_redundant"], run.X[sl], run.XD[sl], run.AO[sl], run.FE[sl], run.FB[sl])
+        else:
+            rows, status, x = _adaptive_run(system, run, x, k, dt, steps, tau, fb, profile, opts,
+                                            method, rtol, atol)
+        run.rows = k + rows
+        if status != _int.OK:
+            run.status = status
+            return x
+        k += steps
+        if progress is not None:
+            progress(k / n_steps)
+    return x
+
+
+def _adaptive_run(system, run, x, k0, dt, steps, tau, fb, profile, opts, method, rtol, atol):
+    for i in range(steps):
+        k = k0 + i
+        x_next, status, run.XD[k], run.AO[k], run.FE[k], run.FB[k] = _adaptive_step(
+            system, x, k * dt, dt, tau, fb, profile, opts, method, rtol, atol)
+        run.X[k] = x
+        if status != _int.OK:
+            return i + 1, status, x
+        x = x_next
+    return steps, _int.OK, x
+
+
+def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol):
+    """One output interval with scipy's error-controlled integrator, then projection."""
+    m = system.model
+    wt, wv, wmode, _ = profile
+    kp, kd = opts["kp"], opts["kd"]
+
+    def rhs(s, y):
+        return _int.derivative(m.bodies, m.arms, m.system, y, tau,
+                               _int.wrench_at(wt, wv, wmode, s) + fb, kp, kd)[0]
+
+    f0 = _int.wrench_at(wt, wv, wmode, t) + fb
+    k1, a_o, f_e, s1 = _int.derivative(m.bodies, m.arms, m.system, x, tau, f0, kp, kd)
+    if s1 != STATUS_OK and not (opts["allow_redundant"]):
+        return x, _int.SINGULAR, k1, a_o, f_e, f0
+    sol = solve_ivp(rhs, (t, t + dt), x, method=method.upper(), rtol=rtol, atol=atol)
+    y = sol.y[:, -1].copy()
+    if not sol.success or not np.all(np.isfinite(y)):
+        return x, _int.NAN, k1, a_o, f_e, f0
+    y[3:7] /= np.linalg.norm(y[3:7])
+    if opts["project"]:
+        y, flag = project_state(m.bodies, m.arms, m.system, y, opts["proj_tol"], opts["fail_tol"])
+        if flag == PROJECTION_FAILED:
+            return x, _int.CLOSURE, k1, a_o, f_e, f0
+    return y, _int.OK, k1, a_o, f_e, f0
+
+
+def _final_row(system, run, x, t, controller, profile, kp, kd):
+    """Accelerations and wrenches at the last state, under the controller's last command."""
+    m = system.model
+    wt, wv, wmode, wfun = profile
+    tau, fb = _command(controller, t, x, m.n_joints, wfun)
+    f0 = _int.wrench_at(wt, wv, wmode, t) + fb
+    k1, a_o, f_e, _ = _int.derivative(m.bodies, m.arms, m.system, x, tau, f0, kp, kd)
+    k = run.rows
+    run.X[k], run.XD[k], run.AO[k], run.FE[k], run.FB[k], run.TAU[k] = x, k1, a_o, f_e, f0, tau
+    run.rows = k + 1
+
+
+_MESSAGES = {
+    _int.NAN: "a non-finite value appeared in the step from t = {t:.6g} s",
+    _int.CLOSURE: "the closure could not be restored after the step from t = {t:.6g} s",
+    _int.SINGULAR: "the constraint became singular at t = {t:.6g} s (an arm lost rank at its "
+                   "grasp, or the joint-space inertia is singular)",
+}
+
+
+def _trajectory(system, run, dt, save_every, controller, meta) -> Trajectory:
+    m = system.model
+    n, na = m.n_joints, m.n_arms
+    rows = run.rows
+    keep = np.unique(np.concatenate([np.arange(0, rows, save_every), [rows - 1]])) if rows else \
+        np.zeros(0, dtype=int)
+    X, XD = run.X[keep], run.XD[keep]
+    FE = np.ascontiguousarray(run.FE[keep])
+    T = len(keep)
+    pose = np.zeros((T, 4, 4))
+    twist = np.zeros((T, 6))
+    P = np.zeros((T, 6))
+    KE = np.zeros(T)
+    closure = np.zeros((T, na, 6))
+    internal = np.zeros((T, na, 6))
+    row_diagnostics(m.bodies, m.arms, m.system, np.ascontiguousarray(X), FE, pose, twist, P, KE,
+                    closure, internal)
+    t = keep * dt
+    reference = np.full((T, 4, 4), np.nan)
+    if controller is not None and hasattr(controller, "reference"):
+        for i, ti in enumerate(t):
+            ref = controller.reference(ti)
+            if ref is not None:
+                reference[i] = ref
+    status = "interrupted" if run.interrupted else _int.STATUS_NAMES[run.status]
+    message = ""
+    if run.interrupted:
+        message = f"interrupted at t = {t[-1] if T else 0.0:.6g} s"
+    elif run.status != _int.OK:
+        message = _MESSAGES[run.status].format(t=t[-1])
+    return Trajectory(
+        t=t, q=X[:, 13:13 + n], qd=X[:, 13 + n:], qdd=XD[:, 13 + n:],
+        base_position=X[:, 0:3], base_quaternion=X[:, 3:7], base_twist=X[:, 7:13],
+        base_acc=XD[:, 7:13], payload_pose=pose, payload_twist=twist, momentum=P,
+        kinetic_energy=KE, closure_error=closure, tau=run.TAU[keep],
+        base_wrench=run.FB[keep] if not m.fixed_base else np.zeros((T, 6)),
+        ee_wrenches=FE, internal_wrenches=internal, payload_reference=reference,
+        status=status, message=message, meta=meta)

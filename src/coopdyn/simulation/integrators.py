@@ -1,0 +1,126 @@
+"""Compiled time stepping: the state vector, its derivative, and the RK4 step with projection.
+
+State vector ``x`` (13 + 2n,): ``[p_b (3) world, quat_b (4) xyzw, V_b (6) body, q (n), q̇ (n)]``.
+Its derivative is ``[R_b v_b, ½ quat_b ⊗ (ω_b, 0), V̇_b, q̇, q̈]`` with ``V̇_b, q̈`` from the
+closed-chain forward dynamics (Eq. 19–22). RK4 integrates the quaternion as a vector and
+renormalises it after each step (the base pose stays on SE(3)); the closure is restored by
+:mod:`coopdyn.simulation.projection` after every step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coopdyn._jit import jit
+from coopdyn.algorithms.constrained import STATUS_OK, STATUS_REDUNDANT, closed_chain_forward
+from coopdyn.simulation.profile import profile_value
+from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
+from coopdyn.spatial.rotation import quat_to_rotation
+
+OK = 0
+NAN = 1
+CLOSURE = 2
+SINGULAR = 3
+STATUS_NAMES = ("ok", "nan", "closure", "singular")
+NONFINITE_INPUT = -1  # derivative status: the state or the inputs held NaN or inf
+
+
+@jit
+def unpack(x, n):
+    """``(p_b, quat_b, V_b, q, q̇)`` views of the state vector."""
+    return x[0:3], x[3:7], x[7:13], x[13:13 + n], x[13 + n:13 + 2 * n]
+
+
+@jit
+def derivative(bodies, arms, system, x, tau, base_wrench, kp, kd):
+    """``(ẋ (13+2n,), payload_acc (6,), ee_f (m,6), fd status)`` of the closed chain at ``x``."""
+    n = bodies.shape[0]
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(tau)) and np.all(np.isfinite(base_wrench))):
+        return np.full_like(x, np.nan), np.zeros(6), np.zeros((arms.shape[0], 6)), NONFINITE_INPUT
+    pb, quat, Vb, q, qd = unpack(x, n)
+    qn = quat / np.sqrt(quat @ quat)
+    Rb = quat_to_rotation(qn)
+    ab, qdd, a_o, f_e, status = closed_chain_forward(bodies, arms, system, q, qd, Rb,
+                                                     np.ascontiguousarray(pb),
+                                                     np.ascontiguousarray(Vb), tau, base_wrench,
+                                                     kp, kd)
+    xd = np.empty_like(x)
+    xd[0:3] = Rb @ Vb[3:]
+    w = Vb[:3]
+    x0, y0, z0, w0 = quat[0], quat[1], quat[2], quat[3]
+    xd[3] = 0.5 * (w0 * w[0] + y0 * w[2] - z0 * w[1])      # ½ q ⊗ (ω, 0)
+    xd[4] = 0.5 * (w0 * w[1] + z0 * w[0] - x0 * w[2])
+    xd[5] = 0.5 * (w0 * w[2] + x0 * w[1] - y0 * w[0])
+    xd[6] = -0.5 * (x0 * w[0] + y0 * w[1] + z0 * w[2])
+    xd[7:13] = ab
+    xd[13:13 + n] = qd
+    xd[13 + n:] = qdd
+    return xd, a_o, f_e, status
+
+
+@jit
+def wrench_at(times, values, mode, t):
+    """Base wrench (6,) of the tabulated profile at ``t`` (a zero-row table means none)."""
+    if times.shape[0] == 0:
+        return np.zeros(6)
+    return profile_value(times, values, mode, t)
+
+
+@jit
+def rk4_step(bodies, arms, system, x, t, dt, tau, fb_extra, wtimes, wvalues, wmode, kp, kd,
+             project, proj_tol, fail_tol, allow_redundant):
+    """One RK4 step with held ``tau`` and ``fb_extra``, and the profile's base wrench at the
+    stage times (base frame; summed).
+
+    Returns ``(x_next, status, k1 (ẋ at x), payload_acc, ee_f, base_wrench at t)``; the
+    accelerations and wrenches are those at the start of the step.
+    """
+    f0 = wrench_at(wtimes, wvalues, wmode, t) + fb_extra
+    fh = wrench_at(wtimes, wvalues, wmode, t + 0.5 * dt) + fb_extra
+    f1 = wrench_at(wtimes, wvalues, wmode, t + dt) + fb_extra
+    k1, a_o, f_e, s1 = derivative(bodies, arms, system, x, tau, f0, kp, kd)
+    k2, _, _, s2 = derivative(bodies, arms, system, x + 0.5 * dt * k1, tau, fh, kp, kd)
+    k3, _, _, s3 = derivative(bodies, arms, system, x + 0.5 * dt * k2, tau, fh, kp, kd)
+    k4, _, _, s4 = derivative(bodies, arms, system, x + dt * k3, tau, f1, kp, kd)
+    status = OK
+    for s in (s1, s2, s3, s4):
+        if s == NONFINITE_INPUT:
+            return x, NAN, k1, a_o, f_e, f0
+        if s != STATUS_OK and not (s == STATUS_REDUNDANT and allow_redundant):
+            status = SINGULAR
+    x_next = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    if not np.all(np.isfinite(x_next)):
+        return x_next, NAN, k1, a_o, f_e, f0
+    if status != OK:
+        return x_next, status, k1, a_o, f_e, f0
+    quat = x_next[3:7]
+    x_next[3:7] = quat / np.sqrt(quat @ quat)
+    if project:
+        x_next, flag = project_state(bodies, arms, system, x_next, proj_tol, fail_tol)
+        if flag == PROJECTION_FAILED:
+            return x_next, CLOSURE, k1, a_o, f_e, f0
+    return x_next, OK, k1, a_o, f_e, f0
+
+
+@jit
+def rk4_run(bodies, arms, system, x, t0, dt, n_steps, tau, fb_extra, wtimes, wvalues, wmode, kp,
+            kd, project, proj_tol, fail_tol, allow_redundant, X, XD, AO, FE, FB):
+    """``n_steps`` RK4 steps without a controller, recording the start of every step.
+
+    Row ``k`` of ``X`` (state), ``XD`` (its derivative), ``AO`` (payload acc), ``FE`` (EE
+    wrenches), ``FB`` (base wrench) is filled for ``t0 + k dt``. Returns
+    ``(rows filled, status, x after the last good step)``.
+    """
+    for k in range(n_steps):
+        x_next, status, k1, a_o, f_e, fb = rk4_step(bodies, arms, system, x, t0 + k * dt, dt, tau,
+                                                    fb_extra, wtimes, wvalues, wmode, kp, kd,
+                                                    project, proj_tol, fail_tol, allow_redundant)
+        X[k] = x
+        XD[k] = k1
+        AO[k] = a_o
+        FE[k] = f_e
+        FB[k] = fb
+        if status != OK:
+            return k + 1, status, x
+        x = x_next
+    return n_steps, OK, x

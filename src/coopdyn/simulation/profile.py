@@ -1,0 +1,66 @@
+"""Tabulated base-wrench profiles for free-flying runs (thruster commands as data, never code)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from coopdyn._jit import jit
+
+HOLD = 0
+LINEAR = 1
+
+
+@dataclass(frozen=True, eq=False)
+class WrenchProfile:
+    """A base wrench ``[n; f]`` (base frame, N·m and N) tabulated in time.
+
+    times : (K,) increasing instants, s. values : (K, 6) wrench at each instant.
+    interpolation : ``"hold"`` (piecewise constant: value k from times[k] until times[k+1])
+        or ``"linear"``. Before ``times[0]`` and after ``times[-1]`` the end values hold.
+    """
+
+    times: np.ndarray
+    values: np.ndarray
+    interpolation: str = "hold"
+
+    def __post_init__(self):
+        t = np.array(self.times, dtype=np.float64).reshape(-1)
+        v = np.array(self.values, dtype=np.float64).reshape(-1, 6)
+        if t.shape[0] == 0 or t.shape[0] != v.shape[0]:
+            raise ValueError("WrenchProfile needs as many times as 6-vectors of values (at least one)")
+        if np.any(np.diff(t) <= 0.0):
+            raise ValueError("WrenchProfile.times must be strictly increasing")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
+            raise ValueError("WrenchProfile contains NaN or infinite values")
+        if self.interpolation not in ("hold", "linear"):
+            raise ValueError(f"interpolation must be 'hold' or 'linear', got {self.interpolation!r}")
+        for name, a in (("times", t), ("values", v)):
+            a.flags.writeable = False
+            object.__setattr__(self, name, a)
+
+    @classmethod
+    def constant(cls, wrench) -> "WrenchProfile":
+        """A wrench (6,) held for all time."""
+        return cls(times=[0.0], values=[np.asarray(wrench, float)])
+
+    @property
+    def mode(self) -> int:
+        return HOLD if self.interpolation == "hold" else LINEAR
+
+    def __call__(self, t: float) -> np.ndarray:
+        """The wrench (6,) at time ``t`` (s)."""
+        return profile_value(self.times, self.values, self.mode, float(t))
+
+
+@jit
+def profile_value(times, values, mode, t):
+    """Wrench (6,) of a tabulated profile at ``t``: zero-order hold or linear interpolation."""
+    k = np.searchsorted(times, t, side="right") - 1
+    if k < 0:
+        return values[0].copy()
+    if k >= times.shape[0] - 1 or mode == HOLD:
+        return values[k].copy()
+    s = (t - times[k]) / (times[k + 1] - times[k])
+    return (1.0 - s) * values[k] + s * values[k + 1]

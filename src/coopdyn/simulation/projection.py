@@ -1,0 +1,70 @@
+"""Closure projection after each step: positions by damped Newton, velocities by the
+kinetic-energy-metric projection (which leaves the total momentum unchanged).
+
+The metric is the inertia of the closed system with the payload carried by arm 0
+(:func:`coopdyn.algorithms.closure.kinetic_metric`). Projection is skipped when the
+closure already holds to ``tol``; it fails when it cannot bring the error below ``fail_tol``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coopdyn._jit import jit
+from coopdyn.algorithms.closure import (
+    close_chain_newton, closure_residual, constraint_jacobian, kinetic_metric,
+    project_velocity_kernel,
+)
+from coopdyn.algorithms.kinematics import forward_kinematics
+from coopdyn.spatial.rotation import quat_to_rotation, rotation_to_quat
+
+PROJECTION_SKIPPED = 0
+PROJECTION_APPLIED = 1
+PROJECTION_FAILED = 2
+
+
+@jit
+def _metric_inverse(bodies, arms, system, q, Rb, pb):
+    E, r, Rw, pw, ee_R, ee_p = forward_kinematics(bodies, arms, q, Rb, pb)
+    return np.linalg.inv(kinetic_metric(bodies, arms, system, E, r, Rb, pb, Rw, pw, ee_R, ee_p))
+
+
+@jit
+def project_state(bodies, arms, system, x, tol, fail_tol):
+    """Project the state vector ``x`` onto the closure manifold; returns ``(x, flag)``."""
+    s = system[0]
+    if not s.has_payload or arms.shape[0] < 2:
+        return x, PROJECTION_SKIPPED
+    n = bodies.shape[0]
+    nb = 0 if s.fixed_base else 6
+    y = x.copy()
+    pb = np.ascontiguousarray(y[0:3])
+    Rb = quat_to_rotation(y[3:7])
+    q = np.ascontiguousarray(y[13:13 + n])
+    flag = PROJECTION_SKIPPED
+    e, Rw, pw, ee_p = closure_residual(bodies, arms, q, Rb, pb)
+    if np.max(np.abs(e)) > tol:
+        Winv = _metric_inverse(bodies, arms, system, q, Rb, pb)
+        q, Rb, pb, err, it = close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, 20)
+        if not err <= fail_tol:
+            return y, PROJECTION_FAILED
+        y[0:3] = pb
+        quat = rotation_to_quat(Rb)
+        if quat @ x[3:7] < 0.0:          # keep the quaternion on the integrated branch
+            quat = -quat
+        y[3:7] = quat
+        y[13:13 + n] = q
+        e, Rw, pw, ee_p = closure_residual(bodies, arms, q, Rb, pb)
+        flag = PROJECTION_APPLIED
+    G = constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p)
+    nu = np.empty(nb + n)
+    nu[:nb] = y[7:7 + nb]
+    nu[nb:] = y[13 + n:]
+    scale = max(1e-3, np.max(np.abs(nu)))
+    if np.max(np.abs(G @ nu)) > tol * scale:
+        Winv = _metric_inverse(bodies, arms, system, q, Rb, pb)
+        nu = project_velocity_kernel(G, Winv, nu, 1e-12)
+        y[7:7 + nb] = nu[:nb]
+        y[13 + n:] = nu[nb:]
+        flag = PROJECTION_APPLIED
+    return y, flag

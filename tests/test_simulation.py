@@ -1,0 +1,290 @@
+"""Simulation: conservation laws, RK4 order, agreement with an independent Pinocchio
+integration, free-flying impulse balance, controllers, faults, files."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import coopdyn as cd
+from coopdyn.control import BaseStationKeeping, JointPD, PayloadTracking, PosePath, ResolvedRate
+from coopdyn.model import Base, Description, Grasp, Inertia, Payload
+from coopdyn.simulation import integrators
+from coopdyn.spatial import quat_to_rotation, rotation_to_rpy, so3_log
+from tests.reference.pinocchio_closed import PinocchioConstrained
+from tests.systems import assert_rel, make_case, random_description
+
+
+def _moving_example(seed=0, speed=0.3, momentum=(0.5, -0.2, 0.3, 1.0, 0.5, -0.3)):
+    """The servicer, closed, with random consistent rates and a given total momentum."""
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    rng = np.random.default_rng(seed)
+    state = cd.project_velocity(system, state.replace(qd=rng.normal(size=system.n_joints) * speed))
+    Vb = cd.base_twist_from_momentum(system, state, np.asarray(momentum, float))
+    return system, state.replace(base_twist=Vb)
+
+
+def test_free_floating_conservation_over_ten_seconds():
+    system, state = _moving_example()
+    tr = cd.simulate(system, state, duration=10.0, dt=1e-3)
+    assert tr.ok and len(tr) == 10001
+    P = tr.momentum
+    assert np.abs(P - P[0]).max() <= 1e-9 * np.abs(P[0]).max()
+    E = tr.kinetic_energy
+    assert np.abs(E - E[0]).max() <= 1e-9 * E[0]
+    assert tr.closure_error_norm().max() <= 1e-9
+
+
+def test_rk4_converges_at_fourth_order_and_energy_with_it():
+    """Three step sizes: the state error against a fine run falls as dt⁴ (RK4), and the
+    kinetic-energy error at least as fast (it is the integrator's error, nothing else)."""
+    system, state = _moving_example(seed=1, speed=1.5)
+    fine = cd.simulate(system, state, duration=2.0, dt=0.00125)
+    q_err, e_err = [], []
+    for dt in (0.02, 0.01, 0.005):
+        tr = cd.simulate(system, state, duration=2.0, dt=dt)
+        q_err.append(np.abs(tr.q[-1] - fine.q[-1]).max())
+        e_err.append(np.abs(tr.kinetic_energy - tr.kinetic_energy[0]).max())
+    order = lambda e: np.log2(np.array(e[:-1]) / np.array(e[1:]))  # noqa: E731
+    assert np.all((order(q_err) > 3.5) & (order(q_err) < 4.5)), q_err
+    assert np.all(order(e_err) > 3.5), e_err
+
+
+def test_agrees_with_an_independent_pinocchio_integration():
+    rng = np.random.default_rng(3)
+    case = make_case(rng, random_description(rng, [6, 7], gravity=True), speed=0.5)
+    tau = rng.normal(size=case.system.n_joints)
+    peer = PinocchioConstrained.build(case.system, case.state, tau)
+    q, v = peer.rk4(duration=1.0, dt=1e-3, record=False)
+    tr = cd.simulate(case.system, case.state, duration=1.0, dt=1e-3,
+                     controller=lambda t, s: (tau, None))
+    ref = peer.ref
+    base_twist, qd, _ = ref.split_velocity(v)
+    assert_rel(tr.q[-1], q[7:7 + ref.n_joints], rtol=1e-6, scale=1.0, what="q")
+    assert_rel(tr.qd[-1], qd, rtol=1e-6, scale=1.0, what="qd")
+    assert_rel(tr.base_position[-1], q[:3], rtol=1e-6, scale=1.0, what="base position")
+    R = quat_to_rotation(q[3:7]) @ quat_to_rotation(tr.base_quaternion[-1]).T
+    assert np.linalg.norm(so3_log(R)) < 1e-6
+    assert_rel(tr.base_twist[-1], base_twist, rtol=1e-6, scale=1.0, what="base twist")
+
+
+def _world_wrench(traj):
+    """Base wrench of each row in world coordinates about the origin (T, 6)."""
+    out = np.empty_like(traj.base_wrench)
+    for k in range(len(traj)):
+        R = quat_to_rotation(traj.base_quaternion[k])
+        f = R @ traj.base_wrench[k, 3:]
+        out[k, 3:] = f
+        out[k, :3] = R @ traj.base_wrench[k, :3] + np.cross(traj.base_position[k], f)
+    return out
+
+
+def _simpson(y, dt):
+    return dt / 3.0 * (y[0] + y[-1] + 4.0 * y[1:-1:2].sum(axis=0) + 2.0 * y[2:-1:2].sum(axis=0))
+
+
+def test_free_flying_momentum_change_equals_the_impulse():
+    system, state = _moving_example(seed=2)
+    profile = cd.WrenchProfile(times=[0.0, 0.4, 1.0],
+                               values=[[1, -2, 3, 40, -10, 20], [0, 5, -2, -30, 25, 10],
+                                       [2, 1, 0, 5, 5, -40]], interpolation="linear")
+    tr = cd.simulate(system, state, duration=1.0, dt=1e-3, base_wrench=profile)
+    assert tr.ok
+    impulse = _simpson(_world_wrench(tr), 1e-3)
+    assert_rel(tr.momentum[-1] - tr.momentum[0], impulse, rtol=1e-7, what="ΔP = ∫ f dt")
+
+
+def _transfer_path(system, state, distance=0.5, angle=30.0):
+    T0 = cd.forward_kinematics(system, state).payload_pose
+    p0, rpy0 = T0[:3, 3], rotation_to_rpy(T0[:3, :3])
+    direction = np.array([-0.6, 0.0, 0.8])          # back and up, within both arms' reach
+    return PosePath.from_waypoints([(0.0, p0, rpy0),
+                                    (10.0, p0 + distance * direction,
+                                     rpy0 + np.radians([0.0, angle, 0.0]))])
+
+
+def test_cooperative_tracking_with_squeeze():
+    """A 50 kg payload follows 0.5 m and 30° in 10 s on a free-floating base."""
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    path = _transfer_path(system, state)
+    squeeze = np.zeros((2, 6))
+    squeeze[0, 4], squeeze[1, 4] = -20.0, 20.0       # the grippers press the module's sides
+    ctrl = PayloadTracking(system, path, squeeze=squeeze)
+    tr = cd.simulate(system, state, duration=10.0, dt=1e-3, controller=ctrl)
+    assert tr.ok, tr.message
+    T, T_ref = tr.payload_pose[-1], path.poses[-1]
+    assert np.linalg.norm(T[:3, 3] - T_ref[:3, 3]) < 1e-3
+    assert np.degrees(np.linalg.norm(so3_log(T_ref[:3, :3] @ T[:3, :3].T))) < 0.1
+    expected = np.array([ctrl.internal_wrenches(s) for s in _states(tr)[::100]])
+    assert np.abs(tr.internal_wrenches[::100] - expected).max() < 1e-6
+    assert abs(np.linalg.norm(tr.internal_wrenches[-1, 0, 3:]) - 20.0) < 1e-6
+    assert np.linalg.norm(tr.base_position[-1] - tr.base_position[0]) > 1e-3   # the base reacted
+    assert np.abs(tr.momentum).max() < 1e-9 * system.total_mass
+
+
+def _states(tr):
+    return [cd.State(base_position=tr.base_position[k], base_quaternion=tr.base_quaternion[k],
+                     base_twist=tr.base_twist[k], q=tr.q[k], qd=tr.qd[k]) for k in range(len(tr))]
+
+
+def test_station_keeping_holds_a_free_flying_base():
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    disturbance = cd.WrenchProfile.constant([0.5, 0.0, -0.3, 3.0, -2.0, 1.0])
+    keeper = BaseStationKeeping(system, initial_state=state, bandwidth=1.0, max_force=20.0,
+                                max_torque=5.0)
+    tr = cd.simulate(system, state, duration=8.0, dt=2e-3, controller=keeper,
+                     base_wrench=disturbance, control_period=1e-2)
+    assert tr.ok
+    applied = tr.base_wrench - disturbance.values[0]
+    assert np.abs(applied[:, 3:]).max() <= 20.0 + 1e-9 and np.abs(applied[:, :3]).max() <= 5.0 + 1e-9
+    drift = np.linalg.norm(tr.base_position - state.base_position, axis=1)
+    free = cd.simulate(system, state, duration=8.0, dt=2e-3, base_wrench=disturbance)
+    assert drift[-1] < 0.05 * np.linalg.norm(free.base_position[-1] - state.base_position)
+
+
+def test_joint_pd_on_a_single_arm_in_gravity():
+    rng = np.random.default_rng(4)
+    desc = random_description(rng, [6], base="fixed", payload=False, gravity=True)
+    system = cd.System(desc)
+    state = cd.State.at_rest(system)
+    q_ref = rng.uniform(-0.5, 0.5, 6)
+    for compensate, bound in ((True, 1e-4), (False, None)):
+        pd = JointPD(system, q_ref, kp=900.0, kd=60.0, bias_compensation=compensate)
+        tr = cd.simulate(system, state, duration=4.0, dt=1e-3, controller=pd)
+        error = np.abs(tr.q[-1] - q_ref).max()
+        assert tr.ok and (error < bound if compensate else error > 1e-2)   # gravity sag without
+
+
+def test_resolved_rate_through_the_generalized_jacobian():
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    path = _transfer_path(system, state, distance=0.2, angle=10.0)
+    rr = ResolvedRate(system, path, gain=2.0, velocity_gain=30.0)
+    tr = cd.simulate(system, state, duration=10.0, dt=2e-3, controller=rr, control_period=4e-3)
+    assert tr.ok, tr.message
+    assert np.linalg.norm(tr.payload_pose[-1][:3, 3] - path.poses[-1][:3, 3]) < 2e-3
+
+
+def test_adaptive_integration_matches_rk4():
+    system, state = _moving_example(seed=5)
+    ref = cd.simulate(system, state, duration=1.0, dt=1e-3)
+    rtol = 1e-10
+    for method in ("rk45", "dop853"):
+        tr = cd.simulate(system, state, duration=1.0, dt=0.05, method=method, rtol=rtol)
+        assert tr.ok and tr.meta["method"] == method
+        assert_rel(tr.q[-1], ref.q[-1], rtol=1e-6, scale=1.0, what=method)
+        # momentum is kept to the integrator's error tolerance
+        assert np.abs(tr.momentum - tr.momentum[0]).max() <= 20 * rtol * np.abs(tr.momentum[0]).max()
+
+
+def test_baumgarte_keeps_the_closure_without_projection():
+    system, state = _moving_example(seed=6, speed=1.0)
+    drift = cd.simulate(system, state, duration=4.0, dt=5e-3, projection=False)
+    tr = cd.simulate(system, state, duration=4.0, dt=5e-3, projection=False, baumgarte=True)
+    assert tr.ok and tr.meta["baumgarte"] == list(cd.simulation.baumgarte_gains(5e-3))
+    free, held = drift.closure_error_norm(), tr.closure_error_norm()
+    assert free[-1] > 1e-5 and held[-1] < 1e-3 * free[-1]      # drift grows; Baumgarte pulls back
+    assert held.max() < 1e-5
+
+
+def test_a_nan_stops_the_run_and_keeps_the_trajectory():
+    system, state = _moving_example()
+    bad = lambda t, s: (np.full(system.n_joints, np.nan if t >= 0.05 else 0.0), None)  # noqa: E731
+    tr = cd.simulate(system, state, duration=1.0, dt=1e-3, controller=bad)
+    assert tr.status == "nan" and "t = 0.05" in tr.message
+    assert 40 < len(tr) <= 52 and np.all(np.isfinite(tr.q))
+
+
+def test_a_closure_that_cannot_be_restored_stops_the_run():
+    system, state = _moving_example()
+    kick = lambda t, s: (np.full(system.n_joints, 5e4 if t >= 0.1 else 0.0), None)  # noqa: E731
+    tr = cd.simulate(system, state, duration=1.0, dt=1e-2, controller=kick)
+    assert tr.status in ("closure", "nan") and tr.message
+    assert 0.1 <= tr.t[-1] < 1.0 and np.all(np.isfinite(tr.q))
+
+
+def _planar_pair():
+    from tests.test_dynamics_physics import _planar_arm
+    arms = (_planar_arm("a", 1.0), _planar_arm("b", -1.0))
+    desc = Description(base=Base(fixed=True), arms=arms,
+                       payload=Payload(mass=3.0, inertia=Inertia(0.1, 0.1, 0.1),
+                                       grasps=(Grasp(arm="a"), Grasp(arm="b"))))
+    rng = np.random.default_rng(9)
+    return make_case(rng, desc)
+
+
+def test_a_constraint_turning_singular_stops_the_run():
+    """Over-constrained grasps are accepted when a run starts so; a regular run that meets
+    them is stopped (here forced by telling the step the start was regular)."""
+    case = _planar_pair()
+    m = case.system.model
+    x = cd.simulation.pack_state(case.state)
+    tau = np.zeros(m.n_joints)
+    args = (m.bodies, m.arms, m.system, x, 0.0, 1e-3, tau, np.zeros(6), np.zeros(0),
+            np.zeros((0, 6)), 0, 0.0, 0.0, True, 1e-12, 1e-6)
+    assert integrators.rk4_step(*args, False)[1] == integrators.SINGULAR
+    assert integrators.rk4_step(*args, True)[1] == integrators.OK
+    tr = cd.simulate(case.system, case.state, duration=0.2, dt=1e-3)
+    assert tr.ok
+
+
+def test_ctrl_c_returns_what_was_computed():
+    system, state = _moving_example()
+
+    def interrupt(t, s):
+        if t >= 0.03:
+            raise KeyboardInterrupt
+        return np.zeros(system.n_joints), None
+
+    tr = cd.simulate(system, state, duration=1.0, dt=1e-3, controller=interrupt)
+    assert tr.status == "interrupted" and 25 <= len(tr) <= 31
+
+
+def test_unclosed_initial_state_is_rejected():
+    system = cd.examples.load()
+    with pytest.raises(ValueError, match="close_chain"):
+        cd.simulate(system, cd.State.at_rest(system, q=np.zeros(system.n_joints)), 0.1, 1e-3)
+    with pytest.raises(ValueError, match="whole number"):
+        cd.simulate(system, cd.close_chain(system, cd.State.at_rest(system)), 0.1, 0.03)
+
+
+def test_trajectory_files_round_trip(tmp_path):
+    system, state = _moving_example()
+    tr = cd.simulate(system, state, duration=0.05, dt=1e-3, save_every=10)
+    assert len(tr) == 6 and tr.t[-1] == pytest.approx(0.05)
+    tr.save(tmp_path / "run.npz")
+    back = cd.Trajectory.load(tmp_path / "run.npz")
+    assert back.equals(tr) and back.meta == tr.meta
+    tr.to_csv(tmp_path / "run.csv", joint_names=system.joint_names, arm_names=system.arm_names)
+    lines = (tmp_path / "run.csv").read_text().splitlines()
+    assert len(lines) == 7 and lines[0].startswith("t,q[left/joint1]")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv", "run.npz"]
+
+
+def test_wrench_profile():
+    p = cd.WrenchProfile(times=[0.0, 1.0], values=[np.zeros(6), np.ones(6)], interpolation="linear")
+    assert_rel(p(0.25), np.full(6, 0.25))
+    assert_rel(p(2.0), np.ones(6))
+    h = replace(p, interpolation="hold")
+    assert_rel(h(0.99), np.zeros(6), scale=1.0)
+    with pytest.raises(ValueError):
+        cd.WrenchProfile(times=[1.0, 0.0], values=np.zeros((2, 6)))
+
+
+def test_pose_path_minimum_jerk_on_so3():
+    path = PosePath.from_waypoints([(0.0, [0, 0, 0], [0, 0, 0]), (2.0, [1, 2, 3], [0.3, -0.2, 1.0]),
+                                    (3.0, [0, 1, 0], [0, 0, 0])])
+    T, V, A = path.sample(2.0)
+    assert_rel(T, path.poses[1]) and assert_rel(V, np.zeros(6), scale=1.0)
+    h = 1e-6
+    for t in (0.3, 1.1, 2.5):
+        Tm, Tp = path.sample(t - h)[0], path.sample(t + h)[0]
+        _, V, A = path.sample(t)
+        w = so3_log(Tp[:3, :3] @ Tm[:3, :3].T) / (2 * h)
+        assert_rel(V, np.concatenate([w, (Tp[:3, 3] - Tm[:3, 3]) / (2 * h)]), rtol=1e-6,
+                   scale=1.0 + np.abs(V).max())
+        Vm, Vp = path.sample(t - h)[1], path.sample(t + h)[1]
+        assert_rel(A, (Vp - Vm) / (2 * h), rtol=1e-5, scale=1.0 + np.abs(A).max())
