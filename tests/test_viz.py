@@ -1,0 +1,205 @@
+"""The viz layer: every plot and the animation render, for the systems and runs it must handle.
+
+Trajectories come from tests/viz_helpers.py (kinematically exact, no simulator). Images are
+checked for what a broken renderer gets wrong: a valid file, a sensible size, real content
+(not one colour), more than one distinct GIF frame. Kept short: few rows, few frames.
+"""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+from PIL import Image
+
+from coopdyn.viz import animate, render_frame, save_plots
+from coopdyn.viz import _geometry as geo
+from coopdyn.viz import plots
+from coopdyn.viz._common import decimate
+from tests.viz_helpers import servicer, servicer_fixed_base, small_free_arms, synthetic_trajectory
+
+ALL_PLOTS = {"joints.png", "base.png", "payload_tracking.png", "momentum_closure.png",
+             "forces.png", "torques.png"}
+
+
+@pytest.fixture(scope="module")
+def run():
+    return synthetic_trajectory(duration=0.6, dt=0.01)
+
+
+@pytest.fixture(scope="module")
+def faulted():
+    return synthetic_trajectory(duration=0.6, dt=0.01, status="nan", fault_rows=3,
+                                message="NaN in qdd at t = 0.58 s", with_reference=False)
+
+
+def assert_image(path, *, min_width=800, fmt="PNG"):
+    """A readable image of ``fmt``, at least ``min_width`` px wide, not a single colour."""
+    with Image.open(path) as im:
+        assert im.format == fmt
+        assert im.width >= min_width and im.height >= 0.4 * min_width
+        grey = np.asarray(im.convert("L"), float)
+    assert grey.std() > 5.0, f"{path.name} looks blank"
+
+
+def no_temporaries(directory):
+    assert not list(directory.glob(".*.tmp")), "atomic write left a temporary file"
+
+
+def test_save_plots_writes_every_png(run, tmp_path):
+    system, traj = run
+    paths = save_plots(system, traj, tmp_path / "plots")
+    assert {p.name for p in paths} == ALL_PLOTS
+    for p in paths:
+        assert_image(p, min_width=1200)
+    no_temporaries(tmp_path / "plots")
+
+
+def test_figures_are_figures_of_the_documented_size(run):
+    system, traj = run
+    fig = plots.torques_figure(system, traj)
+    assert isinstance(fig, Figure)
+    assert tuple(fig.get_size_inches() * fig.dpi) == (1600.0, 1000.0)
+
+
+def test_animation_has_distinct_frames(run, tmp_path):
+    system, traj = run
+    path = animate(system, traj, tmp_path / "run.gif", max_frames=6, dpi=60)
+    with Image.open(path) as im:
+        assert im.format == "GIF" and im.n_frames == 6
+        assert (im.width, im.height) == (480, 360)
+        frames = []
+        for i in (0, im.n_frames - 1):
+            im.seek(i)
+            frames.append(np.asarray(im.convert("RGB"), float))
+    assert np.abs(frames[0] - frames[1]).mean() > 0.05, "first and last frames are identical"
+    assert frames[0].std() > 5.0
+    no_temporaries(tmp_path)
+
+
+def test_animation_never_exceeds_max_frames(run, tmp_path):
+    system, traj = run
+    path = animate(system, traj, tmp_path / "run.gif", max_frames=3, dpi=40)
+    with Image.open(path) as im:
+        assert im.n_frames == 3
+
+
+def test_render_frame(run, tmp_path):
+    system, traj = run
+    path = render_frame(system, traj, len(traj) // 2, tmp_path / "frame.png")
+    assert_image(path, min_width=1200)
+    with pytest.raises(IndexError):
+        render_frame(system, traj, len(traj), tmp_path / "bad.png")
+
+
+def test_no_payload_skips_payload_plots(tmp_path):
+    system, traj = synthetic_trajectory(small_free_arms(), duration=0.5, dt=0.01)
+    assert not system.has_payload
+    names = {p.name for p in save_plots(system, traj, tmp_path)}
+    assert names == ALL_PLOTS - {"payload_tracking.png", "forces.png"}
+    for name in names:
+        assert_image(tmp_path / name)
+    assert isinstance(plots.payload_tracking_figure(system, traj), Figure)  # a notice
+    animate(system, traj, tmp_path / "run.gif", max_frames=3, dpi=40)
+    assert_image(render_frame(system, traj, -1, tmp_path / "frame.png"))
+
+
+def test_fixed_base_skips_base_plot(tmp_path):
+    system, traj = synthetic_trajectory(servicer_fixed_base(), duration=0.5, dt=0.01)
+    assert system.fixed_base
+    names = {p.name for p in save_plots(system, traj, tmp_path)}
+    assert names == ALL_PLOTS - {"base.png"}
+    assert isinstance(plots.base_figure(system, traj), Figure)                  # a notice
+    animate(system, traj, tmp_path / "run.gif", max_frames=3, dpi=40)
+    assert_image(render_frame(system, traj, -1, tmp_path / "frame.png"))
+
+
+def test_faulted_run_plots_and_animates(faulted, tmp_path):
+    system, traj = faulted
+    assert not traj.ok and np.isnan(traj.q[-1]).all()
+    paths = save_plots(system, traj, tmp_path)
+    assert {p.name for p in paths} == ALL_PLOTS
+    for p in paths:
+        assert_image(p)
+    title = plots.joints_figure(system, traj)._suptitle.get_text()
+    assert "nan" in title and traj.message in title
+    path = animate(system, traj, tmp_path / "run.gif", max_frames=4, dpi=40)
+    with Image.open(path) as im:
+        assert im.n_frames == 4
+    assert_image(render_frame(system, traj, -1, tmp_path / "frame.png"))   # last finite row
+
+
+def test_single_row_trajectory(tmp_path):
+    system, traj = synthetic_trajectory(duration=0.0, dt=0.01)
+    assert len(traj) == 1
+    assert {p.name for p in save_plots(system, traj, tmp_path)} == ALL_PLOTS
+    animate(system, traj, tmp_path / "run.gif", dpi=40)
+    with Image.open(tmp_path / "run.gif") as im:
+        assert im.n_frames == 1
+    assert_image(render_frame(system, traj, 0, tmp_path / "frame.png"))
+
+
+def test_trajectory_of_another_system_is_rejected(run, tmp_path):
+    _, traj = run
+    with pytest.raises(ValueError, match="joints"):
+        save_plots(small_free_arms(), traj, tmp_path)
+
+
+def test_viz_never_imports_pyplot():
+    code = "import coopdyn.viz, sys; print('matplotlib.pyplot' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "False"
+
+
+# -- helpers --------------------------------------------------------------------------------
+def test_decimate_keeps_peaks_and_nan():
+    t = np.linspace(0.0, 1.0, 10_001)
+    y = np.sin(2 * np.pi * t)
+    y[1234] = 50.0                       # a one-sample spike that a stride would miss
+    y[7000:7100] = np.nan
+    td, yd = decimate(t, np.column_stack([y, -y]), 1000)
+    assert len(td) <= 1000 and np.all(np.diff(td) >= 0)
+    assert np.nanmax(yd[:, 0]) == 50.0 and np.nanmin(yd[:, 1]) == -50.0
+    assert np.isnan(yd).any()
+    tp, yp = decimate(t, np.abs(y), 500, peaks_only=True)
+    assert len(tp) <= 500 and np.nanmax(yp) == 50.0
+    short_t, short_y = decimate(t[:10], y[:10], 1000)
+    assert np.array_equal(short_y, y[:10])
+
+
+def test_equivalent_box_of_the_example_payload():
+    # the model file describes the payload as "a 0.4 x 0.6 x 0.4 m module"; for a uniform
+    # box I_xx = m (b² + c²) / 12, so its inertia gives those sides back
+    payload = servicer().description.payload
+    box = geo.equivalent_box(payload.mass, payload.inertia.matrix, np.zeros(3),
+                             min_side=0.01, max_side=10.0)
+    np.testing.assert_allclose(box.sides, [0.4, 0.6, 0.4], rtol=1e-3)
+    np.testing.assert_allclose(box.axes, np.eye(3), atol=1e-12)
+
+
+def test_equivalent_box_follows_rotated_principal_axes_and_clips():
+    c, s = np.cos(0.3), np.sin(0.3)
+    R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    mass, sides = 12.0, np.array([1.0, 2.0, 3.0])
+    inertia = mass / 12 * np.diag([sides[1] ** 2 + sides[2] ** 2, sides[0] ** 2 + sides[2] ** 2,
+                             sides[0] ** 2 + sides[1] ** 2])
+    box = geo.equivalent_box(mass, R @ inertia @ R.T, np.zeros(3), min_side=0.0, max_side=10.0)
+    np.testing.assert_allclose(box.sides, sides, rtol=1e-9)
+    np.testing.assert_allclose(np.abs(box.axes.T @ R), np.eye(3), atol=1e-9)
+    assert np.linalg.det(box.axes) > 0
+    clipped = geo.equivalent_box(mass, inertia, np.zeros(3), min_side=1.5, max_side=2.5)
+    np.testing.assert_allclose(clipped.sides, [1.5, 2.0, 2.5])
+
+
+def test_paint_order_puts_hidden_items_behind_the_box():
+    eye = np.array([1.0, 0.0, 0.0])                       # camera on +x
+    solid = geo.Solid(np.zeros(3), np.eye(3), np.ones(3))
+    faces = solid.faces(np.eye(4))
+    front, normals, centres = geo.front_faces(faces, eye)
+    assert front.sum() == 1                               # only the +x face
+    box = geo.FrontFaces(solid.corners(np.eye(4)), normals[front], centres[front], ["box"], 0.0)
+    near = (np.array([[1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]), "near", 1)
+    far = (np.array([[-1.0, 0.0, 0.0], [-2.0, 0.0, 0.0]]), "far", 1)
+    assert geo.paint_order([box], [near, far], eye) == ["far", "box", "near"]
