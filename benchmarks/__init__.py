@@ -1,0 +1,1 @@
+"""Benchmarks of coopdyn against Pinocchio and MuJoCo (run ``make bench``)."""
