@@ -78,19 +78,30 @@ def check_momentum(case):
 
 
 def check_bodies(case):
-    """Compiled placements and lumped inertias equal those Pinocchio's parser produced."""
+    """Compiled placements and lumped inertias equal those Pinocchio's parser produced.
+
+    The compiled bodies are z-aligned (``T_link = T_body R_kᵀ``, ``R_k = link_R``): quantities
+    are taken back to the URDF link frames before comparing, and each body's z axis must be
+    the URDF joint axis.
+    """
     ref, bodies = case.ref, case.system.model.bodies
+    previous = np.eye(3)
     for k, jid in enumerate(i for ids in ref.arm_joint_ids for i in ids):
+        R = bodies[k]["link_R"]
         I = ref.model.inertias[jid]
         c = np.asarray(I.lever)
         Ibar = np.asarray(I.inertia) + I.mass * (c @ c * np.eye(3) - np.outer(c, c))
         assert_rel(bodies[k]["mass"], I.mass, what=f"mass {k}")
-        assert_rel(bodies[k]["h"], I.mass * c, scale=I.mass, what=f"first moment {k}")
-        assert_rel(bodies[k]["Ibar"], Ibar, what=f"inertia {k}")
-        if ref.model.parents[jid] != 0:  # under the universe, Pinocchio's includes the base pose
+        assert_rel(R @ bodies[k]["h"], I.mass * c, scale=I.mass, what=f"first moment {k}")
+        assert_rel(R @ bodies[k]["Ibar"] @ R.T, Ibar, what=f"inertia {k}")
+        assert_rel(R @ R.T, np.eye(3), scale=1.0, what=f"link_R {k} is a rotation")
+        if bodies[k]["parent"] >= 0:
+            previous = bodies[bodies[k]["parent"]]["link_R"]
             M = ref.model.jointPlacements[jid]
-            assert_rel(bodies[k]["placement_R"], M.rotation, scale=1.0, what=f"placement R {k}")
-            assert_rel(bodies[k]["placement_p"], M.translation, scale=1.0, what=f"placement p {k}")
+            assert_rel(previous @ bodies[k]["placement_R"] @ R.T, M.rotation, scale=1.0,
+                       what=f"placement R {k}")
+            assert_rel(previous @ bodies[k]["placement_p"], M.translation, scale=1.0,
+                       what=f"placement p {k}")
 
 
 def test_bodies(case):

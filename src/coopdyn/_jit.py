@@ -1,15 +1,26 @@
 """The one place that decides how kernels are compiled.
 
 Every kernel in coopdyn is a Numba function compiled ahead of first use and cached on
-disk (``cache=True``), so a warm start costs only the cache load.
+disk (``cache=True``), so a warm start costs only the cache load. Floating-point
+contraction (FMA) and reassociation are allowed; NaN and infinity keep their meaning, so
+faults are still detected.
 """
 
 from __future__ import annotations
 
 import numba
 
-jit = numba.njit(cache=True, nogil=True, error_model="numpy")
+_MATH = {"contract", "reassoc", "nsz", "arcp"}
+
+jit = numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=_MATH)
 """Decorator for every compiled kernel: no Python objects, cached on disk."""
 
-jit_parallel = numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy")
+jit_inline = numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=_MATH,
+                        inline="always")
+"""Decorator for the small per-body helpers called inside the recursions. Inlined into the
+caller's IR: a non-inlined call that takes array views pays ~50 ns of reference counting,
+more than the helper's own arithmetic."""
+
+jit_parallel = numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy",
+                          fastmath=_MATH)
 """Decorator for the batch kernels that spread independent states over the cores."""

@@ -15,8 +15,6 @@ Frames (DESIGN.md): ``base_wrench`` ``[n; f]`` acts at the base origin in base c
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from coopdyn.algorithms import aba as _aba
@@ -33,9 +31,25 @@ from coopdyn.state import State, check_state, check_vector
 _NONE6 = np.zeros((0, 6))
 
 
-@dataclass(frozen=True, eq=False)
-class ForwardDynamics:
-    """Result of :func:`forward_dynamics`.
+class _Packed(tuple):
+    """A result viewing one packed, read-only output array of a kernel (internal).
+
+    A tuple ``(out, n, m)`` underneath, so it is immutable and cheap to make.
+    """
+
+    __slots__ = ()
+
+    def __new__(cls, out: np.ndarray, n: int, m: int):
+        out.flags.writeable = False
+        return tuple.__new__(cls, (out, n, m))
+
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{k}={np.array2string(getattr(self, k), precision=4)}" for k in self._fields)
+        return f"{type(self).__name__}({fields})"
+
+
+class ForwardDynamics(_Packed):
+    """Result of :func:`forward_dynamics` (immutable; arrays are read-only views).
 
     qdd : (n,) joint accelerations, rad/s² or m/s².
     base_acc : (6,) time derivative of the base twist ``[ω̇; v̇]``, base frame (zeros if fixed).
@@ -46,16 +60,34 @@ class ForwardDynamics:
         least-norm choice among the wrenches that produce the same (unique) motion.
     """
 
-    qdd: np.ndarray
-    base_acc: np.ndarray
-    payload_acc: np.ndarray
-    ee_wrenches: np.ndarray
-    regular: bool = True
+    __slots__ = ()
+    _fields = ("qdd", "base_acc", "payload_acc", "ee_wrenches")
+
+    @property
+    def base_acc(self) -> np.ndarray:
+        return self[0][:6]
+
+    @property
+    def qdd(self) -> np.ndarray:
+        return self[0][6:6 + self[1]]
+
+    @property
+    def payload_acc(self) -> np.ndarray:
+        n = self[1]
+        return self[0][6 + n:12 + n]
+
+    @property
+    def ee_wrenches(self) -> np.ndarray:
+        n, m = self[1], self[2]
+        return self[0][12 + n:12 + n + 6 * m].reshape(m, 6)
+
+    @property
+    def regular(self) -> bool:
+        return bool(self[0][-1] == _fd.STATUS_OK)
 
 
-@dataclass(frozen=True, eq=False)
-class InverseDynamics:
-    """Result of :func:`inverse_dynamics`.
+class InverseDynamics(_Packed):
+    """Result of :func:`inverse_dynamics` (immutable; arrays are read-only views).
 
     tau : (n,) joint torques (N·m) or forces (N).
     ee_wrenches : (m, 6) ``[n; f]`` by each EE on the payload, world, about the EE origin.
@@ -67,12 +99,38 @@ class InverseDynamics:
         ``[rad/s²; m/s²]``; non-zero when ``qdd`` does not respect the closed chain.
     """
 
-    tau: np.ndarray
-    ee_wrenches: np.ndarray
-    base_acc: np.ndarray
-    base_wrench: np.ndarray
-    payload_acc: np.ndarray
-    closure_residual: np.ndarray
+    __slots__ = ()
+    _fields = ("tau", "ee_wrenches", "base_acc", "base_wrench", "payload_acc", "closure_residual")
+
+    @property
+    def tau(self) -> np.ndarray:
+        return self[0][:self[1]]
+
+    @property
+    def ee_wrenches(self) -> np.ndarray:
+        n, m = self[1], self[2]
+        return self[0][n:n + 6 * m].reshape(m, 6)
+
+    def _after_wrenches(self, k: int) -> np.ndarray:
+        o = self[1] + 6 * self[2] + 6 * k
+        return self[0][o:o + 6]
+
+    @property
+    def base_acc(self) -> np.ndarray:
+        return self._after_wrenches(0)
+
+    @property
+    def base_wrench(self) -> np.ndarray:
+        return self._after_wrenches(1)
+
+    @property
+    def payload_acc(self) -> np.ndarray:
+        return self._after_wrenches(2)
+
+    @property
+    def closure_residual(self) -> np.ndarray:
+        n, m = self[1], self[2]
+        return self[0][n + 6 * m + 18:n + 12 * m + 18].reshape(m, 6)
 
 
 def _base(state: State):
@@ -91,6 +149,15 @@ def _ee(system, ee_wrenches) -> np.ndarray:
     return f
 
 
+_ZERO6 = np.zeros(6)
+_ZERO6.flags.writeable = False
+_NO_EXTRA = np.zeros(0)
+
+
+def _nonfinite(what: str):
+    return ValueError(f"{what}: an input contains NaN or infinite values")
+
+
 def forward_dynamics(system, state: State, tau, base_wrench=None, *,
                      baumgarte: tuple[float, float] | None = None) -> ForwardDynamics:
     """Closed-chain forward dynamics (Eq. 19–22): accelerations and end-effector wrenches.
@@ -103,16 +170,22 @@ def forward_dynamics(system, state: State, tau, base_wrench=None, *,
     """
     check_state(system, state)
     m = system.model
-    tau = check_vector("tau", tau, m.n_joints)
-    fb = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
-    kp, kd = (0.0, 0.0) if baumgarte is None else (float(baumgarte[0]), float(baumgarte[1]))
-    Rb, pb, Vb = _base(state)
-    ab, qdd, a_o, f_e, status = _fd.closed_chain_forward(
-        m.bodies, m.arms, m.system, state.q, state.qd, Rb, pb, Vb, tau, fb, kp, kd)
+    tau = check_vector("tau", tau, m.n_joints, finite=False)
+    fb = _ZERO6 if base_wrench is None else check_vector("base_wrench", base_wrench, 6, finite=False)
+    extra = _NO_EXTRA
+    if baumgarte is not None and m.has_payload:
+        from coopdyn.algorithms.baumgarte import baumgarte_rhs  # compiled only when asked for
+        extra = baumgarte_rhs(m.bodies, m.arms, m.system, state.vector, float(baumgarte[0]),
+                              float(baumgarte[1]))
+    n_arms = m.n_arms
+    out = np.empty(m.n_joints + 12 + 6 * n_arms + 1)
+    _fd.forward_state_into(m.bodies, m.arms, m.system, state.vector, tau, fb, extra, out)
+    status = out[-1]
+    if status == _fd.STATUS_NONFINITE:
+        raise _nonfinite("forward_dynamics")
     if status == _fd.STATUS_SINGULAR_MASS:
         raise np.linalg.LinAlgError("forward_dynamics: the joint-space inertia is not positive definite")
-    return ForwardDynamics(qdd=qdd, base_acc=ab, payload_acc=a_o, ee_wrenches=f_e,
-                           regular=status == _fd.STATUS_OK)
+    return ForwardDynamics(out, m.n_joints, n_arms)
 
 
 def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches=None, *,
@@ -132,17 +205,18 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
     """
     check_state(system, state)
     m = system.model
-    qdd = check_vector("qdd", qdd, m.n_joints)
+    qdd = check_vector("qdd", qdd, m.n_joints, finite=False)
     solve_base = base_acc is None
-    ab = np.zeros(6) if solve_base else check_vector("base_acc", base_acc, 6)
-    known = np.zeros(6) if base_wrench is None or not solve_base else check_vector(
-        "base_wrench", base_wrench, 6)
-    Rb, pb, Vb = _base(state)
-    tau, fb, ab, a_o, f_e, res = _id.closed_chain_inverse(
-        m.bodies, m.arms, m.system, state.q, state.qd, Rb, pb, Vb, qdd, ab, solve_base, known,
-        _ee(system, internal_wrenches))
-    return InverseDynamics(tau=tau, ee_wrenches=f_e, base_acc=ab, base_wrench=fb,
-                           payload_acc=a_o, closure_residual=res)
+    ab = _ZERO6 if solve_base else check_vector("base_acc", base_acc, 6, finite=False)
+    known = _ZERO6 if base_wrench is None or not solve_base else check_vector(
+        "base_wrench", base_wrench, 6, finite=False)
+    f_int = _NONE6 if internal_wrenches is None else _ee(system, internal_wrenches)
+    out = np.empty(m.n_joints + 12 * m.n_arms + 19)
+    _id.inverse_state_into(m.bodies, m.arms, m.system, state.vector, qdd, ab, solve_base, known,
+                           f_int, out)
+    if out[-1] == _fd.STATUS_NONFINITE:
+        raise _nonfinite("inverse_dynamics")
+    return InverseDynamics(out, m.n_joints, m.n_arms)
 
 
 def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *,
@@ -212,7 +286,7 @@ def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np
     m, Rb, pb, Vb, E, r, Rw, v = _tree(system, state)
     qdd = check_vector("qdd", qdd, m.n_joints)
     ab = np.zeros(6) if base_acc is None or m.fixed_base else check_vector("base_acc", base_acc, 6)
-    return _rnea.rnea(m.bodies, m.arms, m.system, E, r, Rw, Rb, Vb, v, state.qd, qdd, ab,
+    return _rnea.rnea(m.bodies, m.arms, m.system, state.q, state.qd, Rb, pb, Vb, qdd, ab,
                       _ee(system, ee_wrenches))
 
 
@@ -232,7 +306,7 @@ def aba(system, state: State, tau, base_wrench=None, ee_wrenches=None) -> tuple[
     m, Rb, pb, Vb, E, r, Rw, v = _tree(system, state)
     tau = check_vector("tau", tau, m.n_joints)
     fb = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
-    return _aba.aba(m.bodies, m.arms, m.system, E, r, Rw, Rb, Vb, v, state.qd, tau, fb,
+    return _aba.aba(m.bodies, m.arms, m.system, state.q, state.qd, Rb, pb, Vb, tau, fb,
                     _ee(system, ee_wrenches))
 
 
@@ -265,13 +339,19 @@ def load_distribution(system, state: State, payload_wrench, internal_wrenches=No
     of :mod:`coopdyn.algorithms.distribution`, plus the null-space part of ``internal_wrenches``.
     """
     offsets = _offsets(system, state)
-    return _dist.distribute(offsets, check_vector("payload_wrench", payload_wrench, 6),
+    return _dist.distribute(offsets, _grasp_length_sq(system),
+                            check_vector("payload_wrench", payload_wrench, 6),
                             _ee(system, internal_wrenches))
 
 
 def internal_wrenches(system, state: State, ee_wrenches) -> np.ndarray:
     """The internal (squeeze) part (m, 6) of ``ee_wrenches``: its component with ``Wᵀ f = 0``."""
-    return _dist.internal_part(_offsets(system, state), _ee(system, ee_wrenches))
+    return _dist.internal_part(_offsets(system, state), _grasp_length_sq(system),
+                               _ee(system, ee_wrenches))
+
+
+def _grasp_length_sq(system) -> float:
+    return float(system.model.system[0]["grasp_length_sq"])
 
 
 __all__ = ["ForwardDynamics", "InverseDynamics", "aba", "consistent_accelerations",

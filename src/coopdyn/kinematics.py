@@ -56,7 +56,14 @@ def _prescribed(system, prescribed_motion) -> np.ndarray:
         raise ValueError(f"prescribed_motion must have shape ({system.n_joints}, 6), got {xi.shape}")
     if not np.all(np.isfinite(xi)):
         raise ValueError("prescribed_motion contains NaN or infinite values")
-    return xi
+    return _rotate_motions(system.model.bodies["link_R"], xi, transpose=True)
+
+
+def _rotate_motions(R, v, transpose=False) -> np.ndarray:
+    """Per-body 6-vectors (n, 6) rotated by ``R`` (n, 3, 3) (or ``Rᵀ``): link ↔ kernel body frames."""
+    spec = "nji,nj->ni" if transpose else "nij,nj->ni"
+    return np.ascontiguousarray(np.concatenate([np.einsum(spec, R, v[:, :3]),
+                                                np.einsum(spec, R, v[:, 3:])], axis=1))
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,7 +101,9 @@ def forward_kinematics(system, state: State) -> Kinematics:
         R_o, p_o = _pay.payload_pose(system.model.arms, f.ee_R, f.ee_p)
         _pay.closure_errors_into(system.model.arms, f.ee_R, f.ee_p, R_o, p_o, closure)
         payload = homogeneous(R_o, p_o)
-    return Kinematics(base_pose=homogeneous(f.Rb, f.pb), link_poses=_poses(f.Rw, f.pw),
+    link_R = system.model.bodies["link_R"]          # kernel body frames → link frames
+    return Kinematics(base_pose=homogeneous(f.Rb, f.pb),
+                      link_poses=_poses(f.Rw @ link_R.transpose(0, 2, 1), f.pw),
                       ee_poses=_poses(f.ee_R, f.ee_p), payload_pose=payload,
                       closure_error=closure)
 
@@ -113,7 +122,8 @@ def link_velocities(system, state: State, *, prescribed_motion=None) -> np.ndarr
         ``Φ q̇`` (a prescribed or rheonomic joint), body-frame ``[ω; v]`` of joint k.
     """
     f = _frames(system, state)
-    return _velocities(system, state, f, _prescribed(system, prescribed_motion))
+    v = _velocities(system, state, f, _prescribed(system, prescribed_motion))
+    return _rotate_motions(system.model.bodies["link_R"], v)
 
 
 def _ee_twists(system, state, f, xi) -> np.ndarray:
@@ -315,7 +325,7 @@ def project_velocity(system, state: State, *, metric: str = "kinetic") -> State:
     else:
         raise ValueError(f"metric must be 'kinetic' or 'euclidean', got {metric!r}")
     nu = np.concatenate([state.base_twist[:nb], state.qd])
-    nu = _closure.project_velocity_kernel(G, Winv, nu, 1e-12)
+    nu = _closure.project_velocity_kernel(G, Winv, nu)
     return state.replace(base_twist=nu[:6] if nb else state.base_twist, qd=nu[nb:])
 
 

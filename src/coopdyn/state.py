@@ -35,6 +35,9 @@ class State:
     q : (n,) joint positions, all arms in file order, rad or m.
     qd : (n,) joint rates, rad/s or m/s.
 
+    vector : (13 + 2n,) all of the above packed ``[p_b, quat_b, V_b, q, q̇]``; the fields are
+        read-only views into it (the kernels take it whole).
+
     Arrays are copied and made read-only; use :meth:`replace` for a changed state.
     """
 
@@ -43,20 +46,32 @@ class State:
     base_twist: np.ndarray
     q: np.ndarray
     qd: np.ndarray
+    vector: np.ndarray = dataclasses.field(init=False, repr=False)
 
     def __post_init__(self):
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
-        set_("base_position", _vector("base_position", self.base_position, 3))
+        position = _vector("base_position", self.base_position, 3)
         quat = _vector("base_quaternion", self.base_quaternion, 4)
-        norm = float(np.linalg.norm(quat))
+        norm = float(np.sqrt(quat @ quat))
         if abs(norm - 1.0) > _UNIT_QUATERNION_TOLERANCE:
             raise ValueError(f"State.base_quaternion must have unit norm, got norm {norm:.9g}")
-        quat = quat / norm
-        quat.flags.writeable = False
-        set_("base_quaternion", quat)
-        set_("base_twist", _vector("base_twist", self.base_twist, 6))
-        set_("q", _vector("q", self.q, None))
-        set_("qd", _vector("qd", self.qd, self.q.shape[0]))
+        twist = _vector("base_twist", self.base_twist, 6)
+        q = _vector("q", self.q, None)
+        qd = _vector("qd", self.qd, q.shape[0])
+        n = q.shape[0]
+        x = np.empty(13 + 2 * n)          # one buffer; the fields are views into it
+        x[0:3] = position
+        x[3:7] = quat / norm
+        x[7:13] = twist
+        x[13:13 + n] = q
+        x[13 + n:] = qd
+        x.flags.writeable = False
+        set_("vector", x)
+        set_("base_position", x[0:3])
+        set_("base_quaternion", x[3:7])
+        set_("base_twist", x[7:13])
+        set_("q", x[13:13 + n])
+        set_("qd", x[13 + n:])
 
     @classmethod
     def at_rest(cls, system, q=None, *, base_position=(0.0, 0.0, 0.0),
@@ -71,33 +86,51 @@ class State:
         """A copy with the given fields replaced."""
         return dataclasses.replace(self, **changes)
 
+    @classmethod
+    def from_vector(cls, x) -> "State":
+        """The state of a packed vector ``[p_b (3), quat_b (4), V_b (6), q (n), q̇ (n)]``."""
+        x = np.asarray(x, dtype=np.float64)
+        n = (x.shape[0] - 13) // 2
+        if x.ndim != 1 or x.shape[0] != 13 + 2 * n:
+            raise ValueError(f"a state vector has 13 + 2n entries, got shape {x.shape}")
+        quat = x[3:7] / np.linalg.norm(x[3:7])
+        return cls(base_position=x[0:3], base_quaternion=quat, base_twist=x[7:13],
+                   q=x[13:13 + n], qd=x[13 + n:])
+
     @property
     def base_rotation(self) -> np.ndarray:
         """(3, 3) base → world rotation."""
-        return quat_to_rotation(self.base_quaternion)
+        return quat_to_rotation.py_func(self.base_quaternion)
 
     @property
     def base_pose(self) -> np.ndarray:
         """(4, 4) base frame in the world frame."""
-        return homogeneous(self.base_rotation, self.base_position)
+        return homogeneous.py_func(self.base_rotation, self.base_position)
 
 
 def check_state(system, state: State) -> None:
     """Boundary check: ``state`` fits ``system``. Raises ValueError with the field named."""
     if not isinstance(state, State):
         raise TypeError(f"expected a coopdyn.State, got {type(state).__name__}")
-    n = system.n_joints
-    if state.q.shape != (n,):
-        raise ValueError(f"State.q has {state.q.shape[0]} entries but {system.name!r} has {n} joints")
-    if system.fixed_base and np.any(state.base_twist != 0.0):
+    model = system.model
+    if state.vector.shape[0] != model.state_size:
+        raise ValueError(f"State.q has {state.q.shape[0]} entries but {system.name!r} has "
+                         f"{model.n_joints} joints")
+    if model.fixed_base and state.vector[7:13].any():
         raise ValueError("State.base_twist must be zero for a fixed-base system")
 
 
-def check_vector(name: str, value, size: int) -> np.ndarray:
-    """Boundary check of an input vector: float64, shape (size,), finite."""
-    a = np.ascontiguousarray(value, dtype=np.float64)
+def check_vector(name: str, value, size: int, *, finite: bool = True) -> np.ndarray:
+    """Boundary check of an input vector: float64, shape (size,), finite.
+
+    ``finite=False`` leaves the NaN check to a kernel that reports it (the fast paths).
+    """
+    a = value if type(value) is np.ndarray and value.dtype == np.float64 else \
+        np.ascontiguousarray(value, dtype=np.float64)
     if a.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got {a.shape}")
-    if not np.all(np.isfinite(a)):
+    if not a.flags.c_contiguous:
+        a = np.ascontiguousarray(a)
+    if finite and not np.isfinite(a).all():
         raise ValueError(f"{name} contains NaN or infinite values")
     return a

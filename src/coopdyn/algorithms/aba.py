@@ -1,97 +1,187 @@
 """Articulated-body algorithm: O(n) forward dynamics of the tree (RBDA Tables 7.1 and 9.6).
 
-Floating base: the base's articulated inertia absorbs the whole tree and its acceleration
-is solved at the root. Gravity: a uniform field changes no relative motion, so the
-recursion runs gravity-free and the base acceleration is shifted by ``[0; R_bᵀ g]`` at the
-end; a fixed base uses the fictitious acceleration ``−[0; R_bᵀ g]`` (RBDA §5.3).
+Runs in the base-centred world-aligned coordinates ``C`` (:mod:`coopdyn.algorithms.cframe`),
+where a body and its parent share coordinates: articulated inertias add without a
+transform. A floating base's articulated inertia absorbs the whole tree and its
+acceleration is solved at the root. Gravity: a uniform field changes no relative motion,
+so a floating-base recursion runs gravity-free and the base acceleration is shifted by
+``[0; g]`` at the end; a fixed base uses the fictitious acceleration ``−[0; g]`` (RBDA §5.3).
+Either way the accelerations inside the recursion are shifted by the field.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
-from coopdyn.algorithms.kinematics import add_joint_motion
-from coopdyn.algorithms.rnea import ee_wrench_to_tip_into, gravity_shifted_base_acceleration
-from coopdyn.spatial.inertia import (
-    articulated_inertia_to_parent_add, rigid_inertia_apply_into, rigid_inertia_matrix_into,
+from coopdyn._jit import jit, jit_inline
+from coopdyn.algorithms.cframe import (
+    base_motion_to_c, c_frame_into, c_to_base, c_velocities_into, dot6, ee_wrench_to_c_into,
+    joint_velocity_product_into,
 )
-from coopdyn.spatial.motion import (
-    cross_force_into, cross_motion_into, force_transform_transpose_into, motion_transform_into,
-)
+from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
+from coopdyn.algorithms.kinematics import frames_into
+from coopdyn.spatial.inertia import rigid_inertia_matrix_into
+from coopdyn.spatial.linalg3 import zero_fill
+
+
+@jit_inline
+def rigid_bias_into(m, h, Ib, v, out):
+    """``out = v ×* (I v)`` for the rigid inertia ``(m, h, Ī)``: ``I v = [Ī ω + h × u; m u − h × ω]``."""
+    w0, w1, w2, u0, u1, u2 = v[0], v[1], v[2], v[3], v[4], v[5]
+    L0 = Ib[0, 0] * w0 + Ib[0, 1] * w1 + Ib[0, 2] * w2 + h[1] * u2 - h[2] * u1
+    L1 = Ib[1, 0] * w0 + Ib[1, 1] * w1 + Ib[1, 2] * w2 + h[2] * u0 - h[0] * u2
+    L2 = Ib[2, 0] * w0 + Ib[2, 1] * w1 + Ib[2, 2] * w2 + h[0] * u1 - h[1] * u0
+    p0 = m * u0 - (h[1] * w2 - h[2] * w1)
+    p1 = m * u1 - (h[2] * w0 - h[0] * w2)
+    p2 = m * u2 - (h[0] * w1 - h[1] * w0)
+    out[0] = w1 * L2 - w2 * L1 + u1 * p2 - u2 * p1
+    out[1] = w2 * L0 - w0 * L2 + u2 * p0 - u0 * p2
+    out[2] = w0 * L1 - w1 * L0 + u0 * p1 - u1 * p0
+    out[3] = w1 * p2 - w2 * p1
+    out[4] = w2 * p0 - w0 * p2
+    out[5] = w0 * p1 - w1 * p0
 
 
 @jit
-def _joint_axis(b, S):
-    S[:] = 0.0
-    add_joint_motion(b.joint_type, b.axis, 1.0, S)
+def aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, fb_c, ee_p, pb, ee_f,
+               IA, pA, c, U, D, u, IA0, pA0):
+    """Passes 1 and 2 of the ABA in ``C`` (gravity-free).
 
-
-@jit
-def aba(bodies, arms, system, E, r, Rw, Rb, Vb, v, qd, tau, base_wrench, ee_f):
-    """Forward dynamics of the tree: ``ν̇ = H⁻¹ ([f_b; τ] − C − Jᵀ f_e)``.
-
-    Vb (6,) base twist; v (n,6) link velocities; qd, tau (n,); base_wrench (6,) base frame
-    (ignored for a fixed base); ee_f (m,6) EE wrenches on the payload, world, or (0,6).
-    Returns ``(base_acc (6,) — zeros for a fixed base, qdd (n,))``.
+    Fills articulated inertias ``IA`` (n,6,6), bias forces ``pA`` (n,6), velocity products
+    ``c`` (n,6), ``U = IA S`` (n,6), ``D`` (n,), ``u`` (n,), and the base's ``IA0`` (6,6),
+    ``pA0`` (6,) (zero for a fixed base). fb_c (6,) base wrench in ``C``; ee_f (m,6) world
+    EE wrenches on the payload, or (0,6).
     """
     n = bodies.shape[0]
     s = system[0]
+    pa = np.empty(6)
+    for i in range(n):
+        joint_velocity_product_into(v[i], S[i], qd[i], c[i])
+        rigid_inertia_matrix_into(mass[i], h[i], Ib[i], IA[i])
+        rigid_bias_into(mass[i], h[i], Ib[i], v[i], pA[i])
+    for j in range(ee_f.shape[0]):                         # f_ext = −f_e on each tip
+        ee_wrench_to_c_into(ee_p, pb, ee_f, j, 1.0, pA[arms[j].last])
+    zero_fill(IA0)
+    zero_fill(pA0)
+    if not s.fixed_base:
+        rigid_inertia_matrix_into(mass[n], h[n], Ib[n], IA0)
+        rigid_bias_into(mass[n], h[n], Ib[n], v0, pA0)
+        for k in range(6):
+            pA0[k] -= fb_c[k]
+    for i in range(n - 1, -1, -1):
+        Ii = IA[i]
+        Si = S[i]
+        for a in range(6):
+            U[i, a] = (Ii[a, 0] * Si[0] + Ii[a, 1] * Si[1] + Ii[a, 2] * Si[2]
+                       + Ii[a, 3] * Si[3] + Ii[a, 4] * Si[4] + Ii[a, 5] * Si[5])
+        D[i] = dot6(Si, U[i])
+        u[i] = tau[i] - dot6(Si, pA[i])
+        inv = 1.0 / D[i]
+        Uc = dot6(U[i], c[i]) * inv
+        g = u[i] * inv
+        for a in range(6):                                 # pa = pA + Ia c + U u / D
+            t = pA[i, a] + U[i, a] * (g - Uc)
+            for k in range(6):
+                t += Ii[a, k] * c[i, k]
+            pa[a] = t
+        p = bodies[i].parent
+        if p < 0 and s.fixed_base:
+            continue
+        Ip = IA0 if p < 0 else IA[p]
+        pp = pA0 if p < 0 else pA[p]
+        for a in range(6):                                 # parent += Ia = IA − U Uᵀ / D
+            Ua = U[i, a] * inv
+            for k in range(6):
+                Ip[a, k] += Ii[a, k] - Ua * U[i, k]
+            pp[a] += pa[a]
+
+
+@jit
+def base_factor(system, IA0, L0):
+    """Cholesky factor ``L0`` of the base's articulated inertia (floating base); False if singular."""
+    if system[0].fixed_base:
+        return True
+    return cholesky_factor_into(IA0, L0)
+
+
+@jit
+def base_response(system, L0, pA0):
+    """Shifted base acceleration in ``C``: ``−IA0⁻¹ pA0`` (floating) or ``−[0; g]`` (fixed)."""
+    a0 = np.zeros(6)
+    if system[0].fixed_base:
+        for k in range(3):
+            a0[3 + k] = -system[0].gravity[k]
+        return a0
+    for k in range(6):
+        a0[k] = -pA0[k]
+    forward_substitute(L0, a0)
+    back_substitute(L0, a0)
+    return a0
+
+
+@jit
+def aba_outward(bodies, S, c, U, D, u, a0, a, qdd):
+    """Pass 3: ``a_i = a_p + c_i``, ``q̈_i = (u_i − U_i · a_i) / D_i``, ``a_i += S_i q̈_i``."""
+    for i in range(bodies.shape[0]):
+        p = bodies[i].parent
+        for k in range(6):
+            a[i, k] = (a0[k] if p < 0 else a[p, k]) + c[i, k]
+        qdd[i] = (u[i] - dot6(U[i], a[i])) / D[i]
+        for k in range(6):
+            a[i, k] += S[i, k] * qdd[i]
+
+
+@jit
+def true_base_acceleration(system, Rb, a0):
+    """Undo the gravity shift of ``a0`` (``C``) and return the base-twist derivative (6,), base frame."""
+    if system[0].fixed_base:
+        return np.zeros(6)
+    t = np.empty(6)
+    for k in range(6):
+        t[k] = a0[k] + (system[0].gravity[k - 3] if k >= 3 else 0.0)
+    return c_to_base(Rb, t)
+
+
+@jit
+def aba(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, ee_f):
+    """Forward dynamics of the tree: ``ν̇ = H⁻¹ ([f_b; τ] − C − Jᵀ f_e)``.
+
+    q, qd, tau (n,); base pose ``(Rb, pb)``; Vb (6,) base twist and base_wrench (6,), base
+    frame (the wrench is ignored for a fixed base); ee_f (m,6) EE wrenches on the
+    environment, world frame about each EE origin, or (0,6).
+    Returns ``(base_acc (6,) — zeros for a fixed base, qdd (n,))``.
+    """
+    n = bodies.shape[0]
+    m = arms.shape[0]
+    E = np.empty((n, 3, 3))
+    r = np.empty((n, 3))
+    Rw = np.empty((n, 3, 3))
+    pw = np.empty((n, 3))
+    ee_R = np.empty((m, 3, 3))
+    ee_p = np.empty((m, 3))
+    frames_into(bodies, arms, q, Rb, pb, E, r, Rw, pw, ee_R, ee_p)
+    S = np.empty((n, 6))
+    mass = np.empty(n + 1)
+    h = np.empty((n + 1, 3))
+    Ib = np.empty((n + 1, 3, 3))
+    c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib)
+    v0 = base_motion_to_c(Rb, Vb)
+    v = np.empty((n, 6))
+    c_velocities_into(bodies, S, v0, qd, v)
     IA = np.empty((n, 6, 6))
     pA = np.empty((n, 6))
     c = np.empty((n, 6))
     U = np.empty((n, 6))
     D = np.empty(n)
     u = np.empty(n)
-    S = np.empty(6)
-    tmp = np.empty(6)
-    for i in range(n):                                     # pass 1: velocity terms
-        b = bodies[i]
-        _joint_axis(b, S)
-        cross_motion_into(v[i], S * qd[i], c[i])
-        rigid_inertia_matrix_into(b.mass, b.h, b.Ibar, IA[i])
-        rigid_inertia_apply_into(b.mass, b.h, b.Ibar, v[i], tmp)
-        cross_force_into(v[i], tmp, pA[i])
-    for j in range(ee_f.shape[0]):                         # f_ext = −f_e on each tip
-        ee_wrench_to_tip_into(arms, Rw, ee_f, j, 1.0, pA[arms[j].last])
-    IA0 = np.zeros((6, 6))
-    pA0 = np.zeros(6)
-    if not s.fixed_base:
-        rigid_inertia_matrix_into(s.base_mass, s.base_h, s.base_Ibar, IA0)
-        rigid_inertia_apply_into(s.base_mass, s.base_h, s.base_Ibar, Vb, tmp)
-        cross_force_into(Vb, tmp, pA0)
-        pA0 -= base_wrench
-    Ia = np.empty((6, 6))
-    pa = np.empty(6)
-    for i in range(n - 1, -1, -1):                         # pass 2: articulated inertias
-        b = bodies[i]
-        _joint_axis(b, S)
-        U[i] = IA[i] @ S
-        D[i] = S @ U[i]
-        u[i] = tau[i] - S @ pA[i]
-        Ia[:, :] = IA[i] - np.outer(U[i], U[i]) / D[i]
-        pa[:] = pA[i] + Ia @ c[i] + U[i] * (u[i] / D[i])
-        force_transform_transpose_into(E[i], r[i], pa, tmp)
-        if b.parent < 0:
-            articulated_inertia_to_parent_add(E[i], r[i], Ia, IA0)
-            pA0 += tmp
-        else:
-            articulated_inertia_to_parent_add(E[i], r[i], Ia, IA[b.parent])
-            pA[b.parent] += tmp
-    if s.fixed_base:                                       # pass 3: accelerations
-        a0 = gravity_shifted_base_acceleration(system, Rb, np.zeros(6))
-    else:
-        a0 = -np.linalg.solve(IA0, pA0)
+    IA0 = np.empty((6, 6))
+    pA0 = np.empty(6)
+    L0 = np.zeros((6, 6))
+    aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
+               base_motion_to_c(Rb, base_wrench), ee_p, pb, ee_f, IA, pA, c, U, D, u, IA0, pA0)
+    base_factor(system, IA0, L0)
+    a0 = base_response(system, L0, pA0)
     a = np.empty((n, 6))
     qdd = np.empty(n)
-    for i in range(n):
-        b = bodies[i]
-        _joint_axis(b, S)
-        ap = a0 if b.parent < 0 else a[b.parent]
-        motion_transform_into(E[i], r[i], ap, a[i])
-        a[i] += c[i]
-        qdd[i] = (u[i] - U[i] @ a[i]) / D[i]
-        a[i] += S * qdd[i]
-    if s.fixed_base:
-        return np.zeros(6), qdd
-    return a0 - gravity_shifted_base_acceleration(system, Rb, np.zeros(6)), qdd
+    aba_outward(bodies, S, c, U, D, u, a0, a, qdd)
+    return true_base_acceleration(system, Rb, a0), qdd

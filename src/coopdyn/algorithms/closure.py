@@ -15,6 +15,7 @@ import numpy as np
 from coopdyn._jit import jit
 from coopdyn.algorithms.kinematics import ee_jacobians_into, forward_kinematics
 from coopdyn.algorithms.crba import crba
+from coopdyn.algorithms.dense import cholesky_solve, psd_pinv_solve
 from coopdyn.algorithms.payload import (
     closure_errors_into, payload_mass_matrix, payload_pose, payload_world_inertia,
 )
@@ -65,7 +66,10 @@ def weighted_step(G, Winv, e, damping):
     mu = damping * max(1.0, np.max(np.diag(S)))
     for k in range(S.shape[0]):
         S[k, k] += mu
-    return WG @ np.linalg.solve(S, e)
+    x, ok = cholesky_solve(S, e)
+    if not ok:
+        x = psd_pinv_solve(S, e)
+    return WG @ x
 
 
 @jit
@@ -109,11 +113,10 @@ def close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, max_iteration
 
 
 @jit
-def project_velocity_kernel(G, Winv, nu, rcond):
+def project_velocity_kernel(G, Winv, nu):
     """``ν − W⁻¹ Gᵀ (G W⁻¹ Gᵀ)⁺ G ν``: the W-nearest ``ν`` with ``G ν = 0``."""
     WG = Winv @ G.T
-    S = G @ WG
-    return nu - WG @ (np.linalg.pinv(S, rcond) @ (G @ nu))
+    return nu - WG @ psd_pinv_solve(G @ WG, G @ nu)
 
 
 @jit
@@ -139,7 +142,7 @@ def kinetic_metric(bodies, arms, system, E, r, Rb, pb, Rw, pw, ee_R, ee_p):
     J0[:, nb:] = Jq[:6]
     R_o, p_o = payload_pose(arms, ee_R, ee_p)
     d = p_o - ee_p[0]
-    for c in range(nb + n):                  # Q J_0: v_com = v_e0 + ω × d
+    for c in range(nb + n):                  # Q J_0: v_com = v_e0 + ω × d (rows 3–5)
         w0, w1, w2 = J0[0, c], J0[1, c], J0[2, c]
         J0[3, c] += w1 * d[2] - w2 * d[1]
         J0[4, c] += w2 * d[0] - w0 * d[2]

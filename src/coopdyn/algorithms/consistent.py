@@ -14,13 +14,16 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
+from coopdyn.algorithms.cframe import (
+    base_motion_to_c, c_frame_into, c_velocities_into, ee_accelerations_c_into, ee_twists_c_into,
+)
 from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms, stacked_jacobian
 from coopdyn.algorithms.crba import crba
+from coopdyn.algorithms.dense import cholesky_solve, psd_pinv_solve
 from coopdyn.algorithms.inverse import payload_wrench
-from coopdyn.algorithms.kinematics import (
-    base_twist_map_into, body_velocities_into, ee_twists_into, forward_kinematics,
-)
-from coopdyn.algorithms.rnea import accelerations_into, ee_accelerations_into, rnea
+from coopdyn.algorithms.kinematics import base_twist_map_into, forward_kinematics
+from coopdyn.algorithms.payload import grasp_map_into
+from coopdyn.algorithms.rnea import accelerations_into, rnea
 
 FIXED = 0
 FREE_FLYING = 1
@@ -38,15 +41,22 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     n = bodies.shape[0]
     m = arms.shape[0]
     E, r, Rw, pw, ee_R, ee_p = forward_kinematics(bodies, arms, q, Rb, pb)
+    S = np.empty((n, 6))
+    mass = np.empty(n + 1)
+    h = np.empty((n + 1, 3))
+    Ib = np.empty((n + 1, 3, 3))
+    c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib)
     v = np.empty((n, 6))
-    body_velocities_into(bodies, E, r, Vb, qd, np.zeros((0, 6)), v)
+    c_velocities_into(bodies, S, base_motion_to_c(Rb, Vb), qd, v)
     ee_V = np.empty((m, 6))
-    ee_twists_into(arms, Rw, v, ee_V)
-    R_o, p_o, offsets, W, I_o, v_o, b_o = payload_terms(arms, system, ee_R, ee_p, ee_V)
+    ee_twists_c_into(arms, ee_p, pb, v, ee_V)
+    R_o, p_o, offsets, I_o, v_o, b_o = payload_terms(arms, system, ee_R, ee_p, ee_V)
+    W = np.empty((6 * m, 6))
+    grasp_map_into(offsets, W)
     a_bias = np.empty((n, 6))
-    accelerations_into(bodies, E, r, v, np.zeros(6), qd, np.zeros(n), a_bias)
+    accelerations_into(bodies, S, v, np.zeros(6), qd, np.zeros(n), a_bias)
     Jdnu = np.empty((m, 6))
-    ee_accelerations_into(arms, Rw, v, a_bias, Jdnu)
+    ee_accelerations_c_into(arms, ee_p, pb, v, a_bias, np.zeros(3), Jdnu)    # J̇ν
     Wdv = np.empty(6 * m)
     grasp_velocity_terms_into(offsets, v_o, Wdv)
     rhs = W @ payload_acc + Wdv - Jdnu.reshape(-1)
@@ -55,24 +65,28 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     Jq = np.ascontiguousarray(J[:, nb:])
     Jb = np.ascontiguousarray(J[:, :nb])
     ab = np.zeros(6)
-    H = np.zeros((6, 6 + n))
-    Hbb_inv = np.zeros((6, 6))
+    Hbq = np.zeros((6, n))
     c0 = np.zeros(6)
+    Hbb_Hbq = np.zeros((6, n))
+    Hbb_c0 = np.zeros(6)
     if mode == FREE_FLYING:
         ab[:] = base_acc
         rhs -= Jb @ ab
     elif mode == FREE_FLOATING:
         H = crba(bodies, system, E, r)
-        Cb, Cq = rnea(bodies, arms, system, E, r, Rw, Rb, Vb, v, qd, np.zeros(n), np.zeros(6),
+        Cb, Cq = rnea(bodies, arms, system, q, qd, Rb, pb, Vb, np.zeros(n), np.zeros(6),
                       np.zeros((0, 6)))
         B = np.empty((6, 6))
         base_twist_map_into(Rb, pb, p_o, B)
         c0 = Cb + B.T @ payload_wrench(system, I_o, payload_acc, b_o) - base_wrench
-        Hbb_inv = np.linalg.inv(H[:6, :6])
+        Hbb = np.ascontiguousarray(H[:6, :6])
         Hbq = np.ascontiguousarray(H[:6, 6:])
-        Jq = Jq - Jb @ (Hbb_inv @ Hbq)          # a_b = −H_bb⁻¹ (c0 + H_bq q̈)
-        rhs += Jb @ (Hbb_inv @ c0)
-    x = qdd_preferred + np.linalg.lstsq(Jq, rhs - Jq @ qdd_preferred, 1e-12)[0]
+        Hbb_Hbq, ok = cholesky_solve(Hbb, Hbq)
+        Hbb_c0, ok = cholesky_solve(Hbb, c0)
+        Jq = Jq - Jb @ Hbb_Hbq                   # a_b = −H_bb⁻¹ (c0 + H_bq q̈)
+        rhs += Jb @ Hbb_c0
+    # least-norm least-squares change from the preferred q̈: x = Jqᵀ (Jq Jqᵀ)⁺ (rhs − Jq q̈*)
+    x = qdd_preferred + Jq.T @ psd_pinv_solve(Jq @ Jq.T, rhs - Jq @ qdd_preferred)
     if mode == FREE_FLOATING:
-        ab = -Hbb_inv @ (c0 + np.ascontiguousarray(H[:6, 6:]) @ x)
+        ab = -(Hbb_c0 + Hbb_Hbq @ x)
     return x, ab, Jq @ x - rhs

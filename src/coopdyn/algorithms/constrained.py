@@ -1,39 +1,363 @@
-"""The closed-chain forward-dynamics step, in the paper's superposition (Eq. 19–22).
+"""The closed-chain forward-dynamics step, in the paper's superposition (Eq. 19–22), O(n).
 
-1. open chain: ``ν̇_open = H⁻¹ (Q − C)`` with ``H = LᵀL`` (CRBA and the sparse LᵀL);
+1. open chain (Eq. 22 with ``f_e = 0``): the ABA gives ``ν̇_open`` and the open-chain EE
+   accelerations ``a_open = J ν̇_open + J̇ν``;
 2. end-effector wrenches from the payload's dynamics (Eq. 18, 20–21, slip 6):
-   ``(Λ⁻¹ + W M_o⁻¹ Wᵀ) f_e = J ν̇_open + J̇ν − Ẇ v_o + W M_o⁻¹ b_o``, ``Λ⁻¹ = J H⁻¹ Jᵀ``;
-3. constrained correction (Eq. 22, slip 5): ``ν̇ = ν̇_open − H⁻¹ Jᵀ f_e`` and
-   ``M_o a_o + b_o = Wᵀ f_e`` (Eq. 17–18).
+   ``(Λ⁻¹ + W M_o⁻¹ Wᵀ) f_e = a_open + W M_o⁻¹ b_o − Ẇ v_o``, with the mobility
+   ``Λ⁻¹ = J H⁻¹ Jᵀ`` computed in O(n) from the articulated inertias by force propagators
+   (below) — no ``H`` and no inverse is formed;
+3. constrained correction (Eq. 22, slip 5): ``ν̇ = ν̇_open − H⁻¹ Jᵀ f_e`` by one more ABA
+   sweep with the wrenches ``−f_e`` on the end-effectors, and ``M_o a_o + b_o = Wᵀ f_e``.
 
-``J`` stacks the world-frame EE Jacobians (Eq. 4), ``W`` is the grasp map (Eq. 16).
-``Λ⁻¹ = YᵀY`` with ``Y = L⁻ᵀ Jᵀ``, so no inverse is ever formed. When the grasps
-over-constrain the arms, the left-hand matrix is singular: ``f_e`` is then the least
-``Q``-norm solution (:mod:`coopdyn.algorithms.distribution`'s metric) and the motion is
-still unique. Optional Baumgarte terms ``k_d e_v + k_p e_p`` stabilise the closure.
+Mobility. A unit wrench on EE ``j`` reaches body ``i`` of its arm as ``F_i`` (6×6), with
+``F_p = (1 − U_i D_i⁻¹ S_iᵀ) F_i`` toward the base (all in the base-centred coordinates of
+:mod:`coopdyn.algorithms.cframe`, where ``X = 1``). Each joint contributes ``w_i w_iᵀ / D_i``
+with ``w_i = S_iᵀ F_i``, and the base couples the arms:
+``Λ⁻¹_jk = Σ_{i∈j} δ_jk w_i w_iᵀ / D_i + F_0ʲᵀ IA_0⁻¹ F_0ᵏ`` (the inverse operational-space
+inertia in the articulated-body factorization of ``H``, Featherstone RBDA §7).
+
+When the grasps over-constrain the arms, the left-hand matrix is singular: ``f_e`` is then
+the least ``Q``-norm solution (:mod:`coopdyn.algorithms.distribution`'s metric) and the
+motion is still unique. An optional ``rhs_extra`` (6m,) is added to the right-hand side: the
+Baumgarte terms of :mod:`coopdyn.algorithms.baumgarte`, computed only when asked for.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
-from coopdyn.algorithms.crba import crba
-from coopdyn.algorithms.dense import spd_solve
-from coopdyn.algorithms.distribution import length_scale_sq
-from coopdyn.algorithms.kinematics import (
-    body_velocities_into, ee_jacobians_into, ee_twists_into, forward_kinematics,
+from coopdyn._jit import jit, jit_inline
+from coopdyn.algorithms.aba import (
+    aba_inward, aba_outward, base_factor, base_response, true_base_acceleration,
 )
-from coopdyn.algorithms.ltl import dof_parents, ltl_factor, ltl_solve, ltl_solve_transposed
+from coopdyn.algorithms.cframe import (
+    base_motion_to_c, dot6, ee_accelerations_c_into, ee_twists_c_into, ee_wrench_to_c_into,
+)
+from coopdyn.algorithms.dense import back_substitute, forward_substitute, inverse3, spd_solve
+from coopdyn.algorithms.kinematics import base_rotation, ee_jacobians_into
 from coopdyn.algorithms.payload import (
-    closure_errors_into, grasp_map_into, grasp_offsets_into, payload_bias, payload_pose,
-    payload_twist, payload_world_inertia,
+    grasp_offsets_into, payload_bias, payload_pose, payload_twist, payload_world_inertia,
 )
-from coopdyn.algorithms.rnea import accelerations_into, ee_accelerations_into, rnea
+from coopdyn.algorithms.rnea import tree_state
+from coopdyn.spatial.linalg3 import copy_into, zero_fill
 
 STATUS_OK = 0
 STATUS_SINGULAR_MASS = 1
 STATUS_REDUNDANT = 2  # over-constrained grasps: least-norm constraint wrenches
+STATUS_NONFINITE = 3  # NaN or infinite inputs
+
+_NO_WRENCHES = np.zeros((0, 6))
+
+
+@jit
+def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, j, K, F0):
+    """Add arm ``j``'s own block of ``Λ⁻¹`` to ``K`` (6m, 6m) and leave its base propagator in ``F0``.
+
+    Row ``c`` of ``F`` (6, 6) is the ``c``-th unit world wrench at EE ``j`` (moments, then
+    forces, about the EE origin) about ``O``, as it reaches the current body; ``F0`` (6, 6)
+    receives it at the base.
+    """
+    F = np.zeros((6, 6))
+    d0, d1, d2 = ee_p[j, 0] - pb[0], ee_p[j, 1] - pb[1], ee_p[j, 2] - pb[2]
+    for c in range(3):                   # [e_c; 0] and [d × e_c; e_c]
+        F[c, c] = 1.0
+        F[3 + c, 3 + c] = 1.0
+    F[3, 1], F[3, 2] = d2, -d1
+    F[4, 0], F[4, 2] = -d2, d0
+    F[5, 0], F[5, 1] = d1, -d0
+    o = 6 * j
+    w = np.empty(6)
+    i = arms[j].last
+    while i >= 0:
+        Si = S[i]
+        Ui = U[i]
+        inv = 1.0 / D[i]
+        for c in range(6):
+            w[c] = (F[c, 0] * Si[0] + F[c, 1] * Si[1] + F[c, 2] * Si[2]
+                    + F[c, 3] * Si[3] + F[c, 4] * Si[4] + F[c, 5] * Si[5])
+        for a in range(6):
+            wa = w[a] * inv
+            for c in range(a, 6):
+                K[o + a, o + c] += wa * w[c]
+            for k in range(6):
+                F[a, k] -= wa * Ui[k]
+        i = bodies[i].parent
+    for a in range(6):                   # mirror the upper triangle of the diagonal block
+        for c in range(a + 1, 6):
+            K[o + c, o + a] = K[o + a, o + c]
+    copy_into(F, F0)
+
+
+@jit
+def base_coupling_into(L0, F0, K):
+    """``K_jk += F_0ʲᵀ IA_0⁻¹ F_0ᵏ`` (F0 rows are the propagated unit wrenches; ``L0`` the base factor)."""
+    m = F0.shape[0]
+    G = np.empty((m, 6, 6))
+    for j in range(m):                   # G_j = L0⁻¹ F_0ʲ, column by column (rows of F0[j])
+        for c in range(6):
+            for i in range(6):
+                t = F0[j, c, i]
+                for p in range(i):
+                    t -= L0[i, p] * G[j, c, p]
+                G[j, c, i] = t / L0[i, i]
+    for j in range(m):
+        for k in range(j, m):
+            for a in range(6):
+                for c in range(6):
+                    t = 0.0
+                    for i in range(6):
+                        t += G[j, a, i] * G[k, c, i]
+                    K[6 * j + a, 6 * k + c] += t
+                    if k != j:
+                        K[6 * k + c, 6 * j + a] += t
+
+
+@jit
+def payload_mobility_into(offsets, Iinv, mass, K):
+    """Add ``W M_o⁻¹ Wᵀ`` to ``K``: block (j, k) ``[[I⁻¹, I⁻¹ r̃_k], [−r̃_j I⁻¹, 1/m − r̃_j I⁻¹ r̃_k]]``."""
+    m = offsets.shape[0]
+    A = np.empty((m, 3, 3))              # A_k = I⁻¹ r̃_k
+    for k in range(m):
+        r = offsets[k]
+        for a in range(3):
+            A[k, a, 0] = Iinv[a, 1] * r[2] - Iinv[a, 2] * r[1]
+            A[k, a, 1] = Iinv[a, 2] * r[0] - Iinv[a, 0] * r[2]
+            A[k, a, 2] = Iinv[a, 0] * r[1] - Iinv[a, 1] * r[0]
+    for j in range(m):
+        rj = offsets[j]
+        for k in range(m):
+            oj, ok = 6 * j, 6 * k
+            for a in range(3):
+                for b in range(3):
+                    K[oj + a, ok + b] += Iinv[a, b]
+                    K[oj + a, ok + 3 + b] += A[k, a, b]
+                    K[ok + 3 + b, oj + a] += A[k, a, b]
+            for b in range(3):           # −r̃_j A_k: column b is −r_j × A_k[:, b]
+                x, y, z = A[k, 0, b], A[k, 1, b], A[k, 2, b]
+                K[oj + 3, ok + 3 + b] -= rj[1] * z - rj[2] * y
+                K[oj + 4, ok + 3 + b] -= rj[2] * x - rj[0] * z
+                K[oj + 5, ok + 3 + b] -= rj[0] * y - rj[1] * x
+                K[oj + 3 + b, ok + 3 + b] += 1.0 / mass
+
+
+@jit
+def payload_rhs_into(offsets, Iinv, mass, b_o, v_o, out):
+    """``out += W M_o⁻¹ b_o − Ẇ v_o`` (6m,): per grasp ``[I⁻¹ b_n; b_f/m − r_j × I⁻¹ b_n − ω × (ω × r_j)]``."""
+    bn = np.empty(3)
+    for a in range(3):
+        bn[a] = Iinv[a, 0] * b_o[0] + Iinv[a, 1] * b_o[1] + Iinv[a, 2] * b_o[2]
+    w = v_o[:3]
+    for j in range(offsets.shape[0]):
+        r = offsets[j]
+        o = 6 * j
+        wr0, wr1, wr2 = w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]
+        for a in range(3):
+            out[o + a] += bn[a]
+        out[o + 3] += b_o[3] / mass - (r[1] * bn[2] - r[2] * bn[1]) - (w[1] * wr2 - w[2] * wr1)
+        out[o + 4] += b_o[4] / mass - (r[2] * bn[0] - r[0] * bn[2]) - (w[2] * wr0 - w[0] * wr2)
+        out[o + 5] += b_o[5] / mass - (r[0] * bn[1] - r[1] * bn[0]) - (w[0] * wr1 - w[1] * wr0)
+
+
+@jit
+def grasp_velocity_terms_into(offsets, v_o, out):
+    """``Ẇ v_o`` (6m,): ``[0; ω × (ω × r_j)]`` per grasp, world."""
+    w = v_o[:3]
+    for j in range(offsets.shape[0]):
+        r = offsets[j]
+        wr0, wr1, wr2 = w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]
+        o = 6 * j
+        out[o], out[o + 1], out[o + 2] = 0.0, 0.0, 0.0
+        out[o + 3] = w[1] * wr2 - w[2] * wr1
+        out[o + 4] = w[2] * wr0 - w[0] * wr2
+        out[o + 5] = w[0] * wr1 - w[1] * wr0
+
+
+@jit
+def payload_terms(arms, system, ee_R, ee_p, ee_V):
+    """Payload quantities at one state: ``(R_o, p_o, offsets (m,3), I_o (3,3), v_o, b_o)``."""
+    R_o, p_o = payload_pose(arms, ee_R, ee_p)
+    offsets = np.empty((arms.shape[0], 3))
+    grasp_offsets_into(arms, R_o, offsets)
+    I_o = payload_world_inertia(system, R_o)
+    v_o = payload_twist(ee_V[0], ee_p[0], p_o)
+    return R_o, p_o, offsets, I_o, v_o, payload_bias(system, I_o, v_o[:3])
+
+
+@jit
+def constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd):
+    """``Δν̇ = −H⁻¹ Jᵀ f_e`` by an ABA bias sweep with the payload's reaction on the EEs.
+
+    Returns the base part (6,) in ``C`` and fills ``dqdd`` (n,).
+    """
+    n = bodies.shape[0]
+    dpA = np.zeros((n, 6))
+    dpA0 = np.zeros(6)
+    du = np.empty(n)
+    for j in range(arms.shape[0]):       # pᴬ holds −f_ext, and f_ext = −f_e
+        ee_wrench_to_c_into(ee_p, pb, f_e, j, 1.0, dpA[arms[j].last])
+    for i in range(n - 1, -1, -1):
+        du[i] = -dot6(S[i], dpA[i])
+        g = du[i] / D[i]
+        p = bodies[i].parent
+        if p < 0 and system[0].fixed_base:
+            continue
+        target = dpA0 if p < 0 else dpA[p]
+        for k in range(6):
+            target[k] += dpA[i, k] + U[i, k] * g
+    da0 = np.zeros(6)
+    if not system[0].fixed_base:
+        for k in range(6):
+            da0[k] = -dpA0[k]
+        forward_substitute(L0, da0)
+        back_substitute(L0, da0)
+    da = np.empty((n, 6))
+    for i in range(n):
+        p = bodies[i].parent
+        for k in range(6):
+            da[i, k] = da0[k] if p < 0 else da[p, k]
+        dqdd[i] = (du[i] - dot6(U[i], da[i])) / D[i]
+        for k in range(6):
+            da[i, k] += S[i, k] * dqdd[i]
+    return da0
+
+
+@jit
+def forward_layout(n, m):
+    """Sizes of the packed forward-dynamics output: ``[base_acc 6, qdd n, payload_acc 6, ee_f 6m, status]``."""
+    return 6 + n + 6 + 6 * m + 1
+
+
+@jit_inline
+def all_finite(x):
+    """True when every entry of the 1-D array ``x`` is finite."""
+    for k in range(x.shape[0]):
+        if not np.isfinite(x[k]):
+            return False
+    return True
+
+
+@jit
+def forward_state_into(bodies, arms, system, x, tau, base_wrench, rhs_extra, out):
+    """Forward dynamics of the state vector ``x`` (13 + 2n,) ``[p_b, quat_b, V_b, q, q̇]``.
+
+    Writes the packed result of :func:`forward_layout` into ``out``; its last entry is the
+    status (``STATUS_NONFINITE`` when ``x``, ``tau`` or ``base_wrench`` hold NaN or inf).
+    """
+    n = bodies.shape[0]
+    if not (all_finite(x) and all_finite(tau) and all_finite(base_wrench)):
+        zero_fill(out)
+        out[-1] = STATUS_NONFINITE
+        return
+    forward_into(bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n], base_rotation(x[3:7]),
+                 x[0:3], x[7:13], tau, base_wrench, rhs_extra, out)
+
+
+@jit
+def closed_chain_forward(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_extra):
+    """Forward dynamics of the closed chain (Eq. 19–22).
+
+    Returns ``(base_acc (6,), qdd (n,), payload_acc (6,), ee_f (m, 6), status)``:
+    base_acc the time derivative of the body-frame base twist (zeros for a fixed base),
+    payload_acc ``[ω̇; a_com]`` world, ee_f the wrenches ``[n; f]`` exerted by each EE on the
+    payload (world, about the EE origin). Without a payload the arms move independently.
+    """
+    n = bodies.shape[0]
+    m = arms.shape[0]
+    out = np.empty(forward_layout(n, m))
+    forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_extra, out)
+    return (out[:6], out[6:6 + n], out[6 + n:12 + n], out[12 + n:12 + n + 6 * m].reshape(m, 6),
+            int(out[-1]))
+
+
+@jit
+def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_extra, out):
+    """:func:`closed_chain_forward` writing the packed result (:func:`forward_layout`) into ``out``."""
+    n = bodies.shape[0]
+    m = arms.shape[0]
+    s = system[0]
+    Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(bodies, arms, system, q, qd, Rb, pb, Vb)
+    IA = np.empty((n, 6, 6))
+    pA = np.empty((n, 6))
+    c = np.empty((n, 6))
+    U = np.empty((n, 6))
+    a = np.empty((n, 6))
+    D = np.empty(n)
+    u = np.empty(n)
+    qdd = np.empty(n)
+    dqdd = np.empty(n)
+    IA0 = np.empty((6, 6))
+    L0 = np.zeros((6, 6))
+    pA0 = np.empty(6)
+    K = np.zeros((6 * m, 6 * m))
+    rhs = np.empty(6 * m)
+    S6 = np.ones(6 * m)
+    acc = np.empty((m, 6))
+    ee_V = np.empty((m, 6))
+    F0 = np.empty((m, 6, 6))
+    zero_fill(out)
+    # 1. open chain
+    aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
+               base_motion_to_c(Rb, base_wrench), ee_p, pb, _NO_WRENCHES, IA, pA, c, U, D, u,
+               IA0, pA0)
+    if not base_factor(system, IA0, L0):
+        out[-1] = STATUS_SINGULAR_MASS
+        return
+    a0 = base_response(system, L0, pA0)
+    aba_outward(bodies, S, c, U, D, u, a0, a, qdd)
+    for i in range(n):
+        out[6 + i] = qdd[i]
+    if not s.has_payload:
+        copy_into(true_base_acceleration(system, Rb, a0), out[:6])
+        out[-1] = STATUS_OK
+        return
+    # 2. end-effector wrenches from the payload's dynamics
+    ee_accelerations_c_into(arms, ee_p, pb, v, a, s.gravity, acc)   # undo the gravity shift
+    for j in range(m):
+        for k in range(6):
+            rhs[6 * j + k] = acc[j, k]
+    for j in range(m):
+        arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, j, K, F0[j])
+    if not s.fixed_base:
+        base_coupling_into(L0, F0, K)
+    ee_twists_c_into(arms, ee_p, pb, v, ee_V)
+    R_o, p_o, offsets, I_o, v_o, b_o = payload_terms(arms, system, ee_R, ee_p, ee_V)
+    Iinv = inverse3(I_o)
+    payload_mobility_into(offsets, Iinv, s.payload_mass, K)
+    payload_rhs_into(offsets, Iinv, s.payload_mass, b_o, v_o, rhs)
+    for i in range(rhs_extra.shape[0]):                      # e.g. Baumgarte terms
+        rhs[i] += rhs_extra[i]
+    ell = np.sqrt(s.grasp_length_sq)
+    for j in range(m):                                        # f_e = S g: g in N throughout
+        S6[6 * j], S6[6 * j + 1], S6[6 * j + 2] = ell, ell, ell
+    for i in range(6 * m):
+        rhs[i] *= S6[i]
+        for k in range(6 * m):
+            K[i, k] *= S6[i] * S6[k]
+    g, regular = spd_solve(K, rhs)
+    f_e = out[12 + n:12 + n + 6 * m].reshape(m, 6)
+    for j in range(m):
+        for k in range(6):
+            f_e[j, k] = S6[6 * j + k] * g[6 * j + k]
+    # 3. constrained correction
+    da0 = constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd)
+    for i in range(n):
+        out[6 + i] += dqdd[i]
+    fo = np.zeros(6)
+    for j in range(m):                                        # Wᵀ f − b_o, then M_o⁻¹
+        rj = offsets[j]
+        fj = f_e[j]
+        fo[0] += fj[0] + rj[1] * fj[5] - rj[2] * fj[4] - b_o[0] / m
+        fo[1] += fj[1] + rj[2] * fj[3] - rj[0] * fj[5] - b_o[1] / m
+        fo[2] += fj[2] + rj[0] * fj[4] - rj[1] * fj[3] - b_o[2] / m
+        for k in range(3):
+            fo[3 + k] += fj[3 + k] - b_o[3 + k] / m
+    for k in range(3):
+        out[6 + n + k] = Iinv[k, 0] * fo[0] + Iinv[k, 1] * fo[1] + Iinv[k, 2] * fo[2]
+        out[9 + n + k] = fo[3 + k] / s.payload_mass
+    for k in range(6):
+        a0[k] += da0[k]
+    copy_into(true_base_acceleration(system, Rb, a0), out[:6])
+    out[-1] = STATUS_OK if regular else STATUS_REDUNDANT
 
 
 @jit
@@ -44,122 +368,10 @@ def stacked_jacobian(bodies, arms, nb, Rb, pb, Rw, pw, ee_p):
     Jb = np.empty((6 * m, 6))
     Jq = np.empty((6 * m, n))
     ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq)
-    J = np.empty((6 * m, nb + n))
-    if nb:
-        J[:, :6] = Jb
-    J[:, nb:] = Jq
+    J = np.zeros((6 * m, nb + n))
+    for r in range(6 * m):
+        for k in range(nb):
+            J[r, k] = Jb[r, k]
+        for k in range(n):
+            J[r, nb + k] = Jq[r, k]
     return J
-
-
-@jit
-def payload_terms(arms, system, ee_R, ee_p, ee_V):
-    """Payload quantities at one state: ``(R_o, p_o, offsets (m,3), W (6m,6), I_o (3,3), v_o, b_o)``."""
-    R_o, p_o = payload_pose(arms, ee_R, ee_p)
-    offsets = np.empty((arms.shape[0], 3))
-    grasp_offsets_into(arms, R_o, offsets)
-    W = np.empty((6 * arms.shape[0], 6))
-    grasp_map_into(offsets, W)
-    I_o = payload_world_inertia(system, R_o)
-    v_o = payload_twist(ee_V[0], ee_p[0], p_o)
-    b_o = payload_bias(system, I_o, v_o[:3])
-    return R_o, p_o, offsets, W, I_o, v_o, b_o
-
-
-@jit
-def grasp_velocity_terms_into(offsets, v_o, out):
-    """``Ẇ v_o`` (6m,): ``[0; ω × (ω × r_j)]`` per grasp, world."""
-    w = v_o[:3]
-    for j in range(offsets.shape[0]):
-        r = offsets[j]
-        wr = np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]])
-        out[6 * j:6 * j + 3] = 0.0
-        out[6 * j + 3] = w[1] * wr[2] - w[2] * wr[1]
-        out[6 * j + 4] = w[2] * wr[0] - w[0] * wr[2]
-        out[6 * j + 5] = w[0] * wr[1] - w[1] * wr[0]
-
-
-@jit
-def payload_inverse_mass_apply(system, I_o, x):
-    """``M_o⁻¹ x`` (6,) with ``M_o = diag(I_o, m 1)``, world frame at the COM."""
-    y = np.empty(6)
-    y[:3] = np.linalg.solve(I_o, x[:3])
-    y[3:] = x[3:] / system[0].payload_mass
-    return y
-
-
-@jit
-def closed_chain_forward(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, kp, kd):
-    """Forward dynamics of the closed chain (Eq. 19–22).
-
-    Returns ``(base_acc (6,), qdd (n,), payload_acc (6,), ee_f (m, 6), status)``:
-    base_acc the time derivative of the body-frame base twist (zeros for a fixed base),
-    payload_acc ``[ω̇; a_com]`` world, ee_f the wrenches ``[n; f]`` exerted by each EE on the
-    payload (world, about the EE origin). Without a payload the arms move independently.
-    """
-    n = bodies.shape[0]
-    m = arms.shape[0]
-    s = system[0]
-    nb = 0 if s.fixed_base else 6
-    E, r, Rw, pw, ee_R, ee_p = forward_kinematics(bodies, arms, q, Rb, pb)
-    v = np.empty((n, 6))
-    body_velocities_into(bodies, E, r, Vb, qd, np.zeros((0, 6)), v)
-    # 1. open chain
-    L = crba(bodies, system, E, r)
-    lam = dof_parents(bodies, nb == 6)
-    if not ltl_factor(L, lam):
-        return np.zeros(6), np.zeros(n), np.zeros(6), np.zeros((m, 6)), STATUS_SINGULAR_MASS
-    Cb, Cq = rnea(bodies, arms, system, E, r, Rw, Rb, Vb, v, qd, np.zeros(n), np.zeros(6),
-                  np.zeros((0, 6)))
-    y = np.empty(nb + n)
-    if nb:
-        y[:6] = base_wrench - Cb
-    y[nb:] = tau - Cq
-    ltl_solve_transposed(L, lam, y)              # y = L⁻ᵀ (Q − C)
-    nud = y.copy()
-    ltl_solve(L, lam, nud)                       # ν̇_open
-    if not s.has_payload:
-        base_acc = nud[:6].copy() if nb else np.zeros(6)
-        return base_acc, nud[nb:].copy(), np.zeros(6), np.zeros((m, 6)), STATUS_OK
-    # 2. end-effector wrenches from the payload's dynamics
-    J = stacked_jacobian(bodies, arms, nb, Rb, pb, Rw, pw, ee_p)
-    Y = np.ascontiguousarray(J.T)
-    ltl_solve_transposed(L, lam, Y)              # Y = L⁻ᵀ Jᵀ
-    ee_V = np.empty((m, 6))
-    ee_twists_into(arms, Rw, v, ee_V)
-    R_o, p_o, offsets, W, I_o, v_o, b_o = payload_terms(arms, system, ee_R, ee_p, ee_V)
-    a_bias = np.empty((n, 6))
-    accelerations_into(bodies, E, r, v, np.zeros(6), qd, np.zeros(n), a_bias)
-    Jdnu = np.empty((m, 6))
-    ee_accelerations_into(arms, Rw, v, a_bias, Jdnu)          # J̇ν, world
-    Wdv = np.empty(6 * m)
-    grasp_velocity_terms_into(offsets, v_o, Wdv)
-    MiW = np.empty((6, 6 * m))                                # M_o⁻¹ Wᵀ
-    for c in range(6 * m):
-        MiW[:, c] = payload_inverse_mass_apply(system, I_o, W[c])
-    K = Y.T @ Y + W @ MiW                                     # Λ⁻¹ + W M_o⁻¹ Wᵀ
-    rhs = Y.T @ y + Jdnu.reshape(-1) - Wdv + W @ payload_inverse_mass_apply(system, I_o, b_o)
-    if kp != 0.0 or kd != 0.0:
-        rhs += baumgarte_terms(arms, ee_R, ee_p, ee_V, R_o, p_o, W, v_o, kp, kd)
-    ell = np.sqrt(length_scale_sq(offsets))
-    S = np.ones(6 * m)                                        # f_e = S g: g in N throughout
-    for j in range(m):
-        S[6 * j:6 * j + 3] = ell
-    g, regular = spd_solve(K * np.outer(S, S), S * rhs)
-    f = S * g
-    # 3. constrained correction
-    corr = Y @ f
-    ltl_solve(L, lam, corr)
-    nud -= corr
-    a_o = payload_inverse_mass_apply(system, I_o, W.T @ f - b_o)
-    base_acc = nud[:6].copy() if nb else np.zeros(6)
-    return base_acc, nud[nb:].copy(), a_o, f.reshape(m, 6), STATUS_OK if regular else STATUS_REDUNDANT
-
-
-@jit
-def baumgarte_terms(arms, ee_R, ee_p, ee_V, R_o, p_o, W, v_o, kp, kd):
-    """``k_d e_v + k_p e_p`` (6m,): relative EE twist and pose error w.r.t. the grasps (Baumgarte)."""
-    m = arms.shape[0]
-    err = np.empty((m, 6))
-    closure_errors_into(arms, ee_R, ee_p, R_o, p_o, err)       # target − actual
-    e_v = ee_V.reshape(-1) - W @ v_o
-    return kd * e_v - kp * err.reshape(-1)

@@ -9,9 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.model.compiled import REVOLUTE
+from coopdyn.algorithms.kinematics import axis_index, transform_force_to_parent
 from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_to_parent_add
-from coopdyn.spatial.motion import force_transform_transpose_into
 
 
 @jit
@@ -43,43 +42,35 @@ def composite_inertias(bodies, system, E, r):
 
 
 @jit
-def joint_force(joint_type, axis, f):
-    """``Sᵀ f``: the joint's share of a body-frame force (6,)."""
-    o = 0 if joint_type == REVOLUTE else 3
-    return axis[0] * f[o] + axis[1] * f[o + 1] + axis[2] * f[o + 2]
-
-
-@jit
 def crba(bodies, system, E, r):
     """Joint-space inertia ``H`` (nv, nv), ``nv = 6 + n`` (floating) or ``n`` (fixed)."""
     n = bodies.shape[0]
     nb = 0 if system[0].fixed_base else 6
     m, h, Ib = composite_inertias(bodies, system, E, r)
     H = np.zeros((nb + n, nb + n))
-    S = np.empty(6)
+    S = np.zeros(6)
     F = np.empty(6)
     G = np.empty(6)
     for i in range(n):
-        b = bodies[i]
-        S[:] = 0.0
-        o = 0 if b.joint_type == REVOLUTE else 3
-        S[o:o + 3] = b.axis
+        idx = axis_index(bodies[i].joint_type)
+        S[idx] = 1.0
         rigid_inertia_apply_into(m[i], h[i], Ib[i], S, F)          # F = I^c_i S_i
-        H[nb + i, nb + i] = joint_force(b.joint_type, b.axis, F)
+        S[idx] = 0.0
+        H[nb + i, nb + i] = F[idx]
         j = i
         while True:
-            force_transform_transpose_into(E[j], r[j], F, G)        # F = X_jᵀ F
+            G[:] = 0.0
+            transform_force_to_parent(E[j], r[j], F, G, 1.0)     # F = X_jᵀ F
             F[:] = G
             j = bodies[j].parent
             if j < 0:
                 break
-            H[nb + i, nb + j] = joint_force(bodies[j].joint_type, bodies[j].axis, F)
+            H[nb + i, nb + j] = F[axis_index(bodies[j].joint_type)]
             H[nb + j, nb + i] = H[nb + i, nb + j]
         if nb:
             H[nb + i, :6] = F
             H[:6, nb + i] = F
     if nb:
-        S[:] = 0.0
         for c in range(6):
             S[c] = 1.0
             rigid_inertia_apply_into(m[n], h[n], Ib[n], S, H[:6, c])

@@ -1,4 +1,8 @@
-"""Small dense solvers for the constraint-space systems (6m × 6m, symmetric positive semi-definite)."""
+"""Small dense solvers for the constraint-space and base systems (symmetric positive semi-definite).
+
+Written out in loops: they compile in a fraction of the time LAPACK bindings take and are
+faster at these sizes (6 to 6m).
+"""
 
 from __future__ import annotations
 
@@ -14,52 +18,127 @@ PINV_RCOND = 1e-10
 
 
 @jit
-def cholesky_solve(A, b):
-    """Solve ``A x = b`` for symmetric positive definite ``A`` (k, k); ``b`` (k,).
-
-    Returns ``(x, ok)``; ``ok`` is False (and ``x`` undefined) when a pivot falls below
-    :data:`PIVOT_TOLERANCE` times the largest diagonal entry.
-    """
+def cholesky_factor_into(A, L):
+    """``A = L Lᵀ`` into the lower triangle of ``L`` (k, k); False if ``A`` is not positive definite."""
     k = A.shape[0]
-    L = np.zeros((k, k))
     scale = 0.0
     for i in range(k):
         scale = max(scale, A[i, i])
-    x = np.empty(k)
     for j in range(k):
         d = A[j, j]
         for p in range(j):
             d -= L[j, p] * L[j, p]
         if not d > PIVOT_TOLERANCE * scale:
-            return x, False
+            return False
         L[j, j] = np.sqrt(d)
         for i in range(j + 1, k):
             s = A[i, j]
             for p in range(j):
                 s -= L[i, p] * L[j, p]
             L[i, j] = s / L[j, j]
-    for i in range(k):                       # L y = b
-        s = b[i]
+    return True
+
+
+@jit
+def forward_substitute(L, b):
+    """In place: ``b ← L⁻¹ b`` for lower-triangular ``L``; ``b`` (k,) or (k, c)."""
+    for i in range(L.shape[0]):
         for p in range(i):
-            s -= L[i, p] * x[p]
-        x[i] = s / L[i, i]
-    for i in range(k - 1, -1, -1):           # Lᵀ x = y
-        s = x[i]
-        for p in range(i + 1, k):
-            s -= L[p, i] * x[p]
-        x[i] = s / L[i, i]
+            b[i] -= L[i, p] * b[p]
+        b[i] /= L[i, i]
+
+
+@jit
+def back_substitute(L, b):
+    """In place: ``b ← L⁻ᵀ b`` for lower-triangular ``L``; ``b`` (k,) or (k, c)."""
+    for i in range(L.shape[0] - 1, -1, -1):
+        for p in range(i + 1, L.shape[0]):
+            b[i] -= L[p, i] * b[p]
+        b[i] /= L[i, i]
+
+
+@jit
+def cholesky_solve(A, b):
+    """Solve ``A x = b`` for symmetric positive definite ``A`` (k, k); ``b`` (k,) or (k, c).
+
+    Returns ``(x, ok)``; ``ok`` is False (and ``x`` undefined) when a pivot falls below
+    :data:`PIVOT_TOLERANCE` times the largest diagonal entry.
+    """
+    L = np.zeros_like(A)
+    x = b.copy()
+    if not cholesky_factor_into(A, L):
+        return x, False
+    forward_substitute(L, x)
+    back_substitute(L, x)
     return x, True
 
 
 @jit
+def symmetric_eigen(A, sweeps=60, tol=1e-15):
+    """Eigen-decomposition of a symmetric ``A`` (k, k) by cyclic Jacobi rotations.
+
+    Returns ``(w (k,), V (k, k))`` with ``A = V diag(w) Vᵀ``. Jacobi is accurate for the
+    small constraint-space matrices here and, unlike LAPACK bindings, quick to compile.
+    """
+    k = A.shape[0]
+    B = A.copy()
+    V = np.zeros((k, k))
+    for i in range(k):
+        V[i, i] = 1.0
+    for sweep in range(sweeps):
+        off = 0.0
+        scale = 0.0
+        for i in range(k):
+            scale += B[i, i] * B[i, i]
+            for j in range(i + 1, k):
+                off += B[i, j] * B[i, j]
+        if off <= tol * tol * scale:
+            break
+        for p in range(k - 1):
+            for q in range(p + 1, k):
+                if B[p, q] == 0.0:
+                    continue
+                theta = 0.5 * (B[q, q] - B[p, p]) / B[p, q]
+                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
+                c = 1.0 / np.sqrt(t * t + 1.0)
+                s = t * c
+                for r in range(k):               # B ← Jᵀ B J, V ← V J
+                    bp, bq = B[r, p], B[r, q]
+                    B[r, p], B[r, q] = c * bp - s * bq, s * bp + c * bq
+                for r in range(k):
+                    bp, bq = B[p, r], B[q, r]
+                    B[p, r], B[q, r] = c * bp - s * bq, s * bp + c * bq
+                for r in range(k):
+                    vp, vq = V[r, p], V[r, q]
+                    V[r, p], V[r, q] = c * vp - s * vq, s * vp + c * vq
+    w = np.empty(k)
+    for i in range(k):
+        w[i] = B[i, i]
+    return w, V
+
+
+@jit
 def psd_pinv_solve(A, b):
-    """Least-norm least-squares solution of ``A x = b`` for symmetric PSD ``A`` (eigen-decomposition)."""
-    w, V = np.linalg.eigh(A)
-    cutoff = PINV_RCOND * max(w[-1], 0.0)
-    c = V.T @ b
-    for i in range(w.shape[0]):
-        c[i] = c[i] / w[i] if w[i] > cutoff else 0.0
-    return V @ c
+    """Least-norm least-squares solution of ``A x = b`` for symmetric PSD ``A``; ``b`` (k,).
+
+    Eigenvalues below :data:`PINV_RCOND` times the largest are dropped.
+    """
+    w, V = symmetric_eigen(A)
+    k = A.shape[0]
+    top = 0.0
+    for i in range(k):
+        top = max(top, w[i])
+    cutoff = PINV_RCOND * top
+    x = np.zeros(k)
+    for i in range(k):
+        if w[i] > cutoff:
+            c = 0.0
+            for r in range(k):
+                c += V[r, i] * b[r]
+            c /= w[i]
+            for r in range(k):
+                x[r] += c * V[r, i]
+    return x
 
 
 @jit
@@ -72,3 +151,20 @@ def spd_solve(A, b):
     if ok:
         return x, True
     return psd_pinv_solve(A, b), False
+
+
+@jit
+def inverse3(A):
+    """Inverse (3, 3) of a non-singular 3×3 matrix, by cofactors."""
+    inv = np.empty((3, 3))
+    inv[0, 0] = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+    inv[0, 1] = A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]
+    inv[0, 2] = A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]
+    inv[1, 0] = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+    inv[1, 1] = A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]
+    inv[1, 2] = A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]
+    inv[2, 0] = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+    inv[2, 1] = A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]
+    inv[2, 2] = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    det = A[0, 0] * inv[0, 0] + A[0, 1] * inv[1, 0] + A[0, 2] * inv[2, 0]
+    return inv / det

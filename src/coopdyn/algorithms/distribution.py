@@ -7,7 +7,8 @@ norm in the unit-consistent metric
 
 with each EE wrench about its own EE origin and ``r_j`` the grasp offset from the payload
 COM. Moments are weighed against forces by the grasp's own length scale ``ℓ`` (N² units
-throughout). The internal (squeeze) wrench is the ``Q``-orthogonal complement: the part
+throughout); ``ℓ²`` is a model constant (``system.grasp_length_sq``), since rotating the
+payload does not change the distances. The internal (squeeze) wrench is the ``Q``-orthogonal complement: the part
 of ``f_e`` in the null space of ``Wᵀ``.
 """
 
@@ -16,16 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-
-
-@jit
-def length_scale_sq(offsets):
-    """``ℓ²`` (m²): mean squared distance of the grasps from the payload COM, 1 if all are zero."""
-    s = 0.0
-    for j in range(offsets.shape[0]):
-        s += offsets[j] @ offsets[j]
-    s /= offsets.shape[0]
-    return s if s > 1e-18 else 1.0
+from coopdyn.algorithms.dense import cholesky_solve
 
 
 @jit
@@ -38,19 +30,20 @@ def resultant(offsets, f_e):
         f_o[0] += f[0] + r[1] * f[5] - r[2] * f[4]
         f_o[1] += f[1] + r[2] * f[3] - r[0] * f[5]
         f_o[2] += f[2] + r[0] * f[4] - r[1] * f[3]
-        f_o[3:] += f[3:]
+        f_o[3] += f[3]
+        f_o[4] += f[4]
+        f_o[5] += f[5]
     return f_o
 
 
 @jit
-def minimum_norm_distribution(offsets, f_o):
-    """The ``Q``-least ``f_e`` (m, 6) with ``Wᵀ f_e = f_o``: ``Q⁻¹W (WᵀQ⁻¹W)⁻¹ f_o``."""
+def minimum_norm_distribution(offsets, l2, f_o):
+    """The ``Q``-least ``f_e`` (m, 6) with ``Wᵀ f_e = f_o``: ``Q⁻¹W (WᵀQ⁻¹W)⁻¹ f_o`` (``l2 = ℓ²``)."""
     m = offsets.shape[0]
-    l2 = length_scale_sq(offsets)
     G = np.zeros((6, 6))                  # Σ_j W_jᵀ Q⁻¹ W_j
     for j in range(m):
         r = offsets[j]
-        rr = r @ r
+        rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
         for a in range(3):
             G[a, a] += l2 + rr
             G[3 + a, 3 + a] += 1.0
@@ -66,11 +59,11 @@ def minimum_norm_distribution(offsets, f_o):
     for a in range(3):
         for b in range(3):
             G[3 + b, a] = G[a, 3 + b]
-    lam = np.linalg.solve(G, f_o)
+    lam, ok = cholesky_solve(G, f_o)
     f_e = np.empty((m, 6))
     for j in range(m):                    # f_j = Q⁻¹ W_j λ = [ℓ² λ_n; λ_f − r_j × λ_n]
         r = offsets[j]
-        f_e[j, :3] = l2 * lam[:3]
+        f_e[j, 0], f_e[j, 1], f_e[j, 2] = l2 * lam[0], l2 * lam[1], l2 * lam[2]
         f_e[j, 3] = lam[3] - (r[1] * lam[2] - r[2] * lam[1])
         f_e[j, 4] = lam[4] - (r[2] * lam[0] - r[0] * lam[2])
         f_e[j, 5] = lam[5] - (r[0] * lam[1] - r[1] * lam[0])
@@ -78,18 +71,29 @@ def minimum_norm_distribution(offsets, f_o):
 
 
 @jit
-def distribute(offsets, f_o, f_int):
+def distribute(offsets, l2, f_o, f_int):
     """``f_e = f_min(f_o) + P_N f_int`` (m, 6): the least-norm share plus the requested squeeze.
 
     ``P_N f_int = f_int − f_min(Wᵀ f_int)``, so ``f_e = f_min(f_o − Wᵀ f_int) + f_int``.
     ``f_int`` (m, 6) or (0, 6) for none.
     """
     if f_int.shape[0] == 0:
-        return minimum_norm_distribution(offsets, f_o)
-    return minimum_norm_distribution(offsets, f_o - resultant(offsets, f_int)) + f_int
+        return minimum_norm_distribution(offsets, l2, f_o)
+    rest = resultant(offsets, f_int)
+    for k in range(6):
+        rest[k] = f_o[k] - rest[k]
+    f_e = minimum_norm_distribution(offsets, l2, rest)
+    for j in range(f_e.shape[0]):
+        for k in range(6):
+            f_e[j, k] += f_int[j, k]
+    return f_e
 
 
 @jit
-def internal_part(offsets, f_e):
+def internal_part(offsets, l2, f_e):
     """The internal (squeeze) part of ``f_e`` (m, 6): ``f_e − f_min(Wᵀ f_e)``."""
-    return f_e - minimum_norm_distribution(offsets, resultant(offsets, f_e))
+    out = minimum_norm_distribution(offsets, l2, resultant(offsets, f_e))
+    for j in range(out.shape[0]):
+        for k in range(6):
+            out[j, k] = f_e[j, k] - out[j, k]
+    return out

@@ -3,38 +3,70 @@
 Body ``i`` has the transform ``(E[i], r[i])`` from its parent's coordinates (RBDA §2.8):
 ``E[i]`` rotates parent coordinates into body ``i`` coordinates and ``r[i]`` is body ``i``'s
 origin in the parent frame. World poses are ``(Rw[i], pw[i])``: body → world rotation and
-origin in the world frame. Link velocities ``v[i] = [ω; v_o]`` are in body coordinates
-(the paper's ``ⁱV``); end-effector twists are in world coordinates (DESIGN.md).
+origin in the world frame. Joint axes are the body z axes (the compiled model aligns them),
+so the motion subspace is ``S = e_z`` (index 2, revolute) or ``e_{v,z}`` (index 5,
+prismatic). Link velocities ``v[i] = [ω; v_o]`` are in body coordinates (the paper's
+``ⁱV``); end-effector twists are in world coordinates (DESIGN.md).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit, jit_inline
+from coopdyn.spatial.linalg3 import zero_fill
 from coopdyn.model.compiled import REVOLUTE
-from coopdyn.spatial.linalg3 import (
-    cross3_add_into, matmul3_into, matmul3_transpose_into, matvec3_add_into,
-)
-from coopdyn.spatial.motion import motion_transform_into
-from coopdyn.spatial.rotation import axis_angle_into
+
+
+@jit_inline
+def axis_index(joint_type):
+    """Index of the joint's motion in a 6-vector: 2 (``ω_z``, revolute) or 5 (``v_z``, prismatic)."""
+    return 2 if joint_type == REVOLUTE else 5
+
+
+@jit
+def base_rotation(quat):
+    """Base → world rotation (3, 3) from the base quaternion ``[x, y, z, w]`` (normalised here)."""
+    n = np.sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3])
+    x, y, z, w = quat[0] / n, quat[1] / n, quat[2] / n, quat[3] / n
+    R = np.empty((3, 3))
+    R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    R[0, 1] = 2.0 * (x * y - z * w)
+    R[0, 2] = 2.0 * (x * z + y * w)
+    R[1, 0] = 2.0 * (x * y + z * w)
+    R[1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    R[1, 2] = 2.0 * (y * z - x * w)
+    R[2, 0] = 2.0 * (x * z - y * w)
+    R[2, 1] = 2.0 * (y * z + x * w)
+    R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return R
 
 
 @jit
 def joint_transforms_into(bodies, q, E, r):
-    """Parent → body transforms ``(E, r)`` at joint positions ``q`` (n,)."""
-    Rj = np.empty((3, 3))
+    """Parent → body transforms ``(E, r)`` at joint positions ``q`` (n,).
+
+    ``R_{p,i} = P_i Rot_z(q_i)`` (revolute) or ``P_i`` with ``r = p_i + P_i e_z q_i``
+    (prismatic), and ``E = R_{p,i}ᵀ``.
+    """
     for i in range(bodies.shape[0]):
         b = bodies[i]
+        P = b.placement_R
+        p = b.placement_p
         if b.joint_type == REVOLUTE:
-            axis_angle_into(b.axis, q[i], Rj)
-            matmul3_transpose_into(b.placement_R, Rj, E[i])   # E = (R_placement R_joint)ᵀ
-            r[i] = b.placement_p
-        else:
-            E[i] = b.placement_R.T
+            c = np.cos(q[i])
+            s = np.sin(q[i])
             for k in range(3):
-                r[i, k] = b.placement_p[k]
-            matvec3_add_into(b.placement_R, b.axis, q[i], r[i])
+                E[i, 0, k] = c * P[k, 0] + s * P[k, 1]
+                E[i, 1, k] = c * P[k, 1] - s * P[k, 0]
+                E[i, 2, k] = P[k, 2]
+                r[i, k] = p[k]
+        else:
+            for k in range(3):
+                E[i, 0, k] = P[k, 0]
+                E[i, 1, k] = P[k, 1]
+                E[i, 2, k] = P[k, 2]
+                r[i, k] = p[k] + P[k, 2] * q[i]
 
 
 @jit
@@ -44,11 +76,12 @@ def world_poses_into(bodies, E, r, Rb, pb, Rw, pw):
         p = bodies[i].parent
         Rp = Rb if p < 0 else Rw[p]
         pp = pb if p < 0 else pw[p]
+        Ei = E[i]
+        ri = r[i]
         for a in range(3):
             for c in range(3):
-                Rw[i, a, c] = Rp[a, 0] * E[i, c, 0] + Rp[a, 1] * E[i, c, 1] + Rp[a, 2] * E[i, c, 2]
-            pw[i, a] = pp[a]
-        matvec3_add_into(Rp, r[i], 1.0, pw[i])
+                Rw[i, a, c] = Rp[a, 0] * Ei[c, 0] + Rp[a, 1] * Ei[c, 1] + Rp[a, 2] * Ei[c, 2]
+            pw[i, a] = pp[a] + Rp[a, 0] * ri[0] + Rp[a, 1] * ri[1] + Rp[a, 2] * ri[2]
 
 
 @jit
@@ -56,9 +89,50 @@ def ee_poses_into(arms, Rw, pw, ee_R, ee_p):
     """End-effector world poses ``T_w_e = T_w_last · T_tool``."""
     for j in range(arms.shape[0]):
         a = arms[j]
-        matmul3_into(Rw[a.last], a.tool_R, ee_R[j])
-        ee_p[j] = pw[a.last]
-        matvec3_add_into(Rw[a.last], a.tool_p, 1.0, ee_p[j])
+        R = Rw[a.last]
+        T = a.tool_R
+        t = a.tool_p
+        for i in range(3):
+            for k in range(3):
+                ee_R[j, i, k] = R[i, 0] * T[0, k] + R[i, 1] * T[1, k] + R[i, 2] * T[2, k]
+            ee_p[j, i] = pw[a.last, i] + R[i, 0] * t[0] + R[i, 1] * t[1] + R[i, 2] * t[2]
+
+
+@jit
+def frames_into(bodies, arms, q, Rb, pb, E, r, Rw, pw, ee_R, ee_p):
+    """All frames at ``q``: transforms, body and end-effector poses, into the given arrays."""
+    joint_transforms_into(bodies, q, E, r)
+    world_poses_into(bodies, E, r, Rb, pb, Rw, pw)
+    ee_poses_into(arms, Rw, pw, ee_R, ee_p)
+
+
+@jit
+def world_frames_into(bodies, arms, q, Rb, pb, Rw, pw, ee_R, ee_p):
+    """World poses of all bodies and end-effectors directly: ``R_i = R_p P_i Rot_z(q_i)``.
+
+    The same poses as :func:`frames_into` without keeping the parent transforms.
+    """
+    for i in range(bodies.shape[0]):
+        b = bodies[i]
+        p = b.parent
+        Rp = Rb if p < 0 else Rw[p]
+        pp = pb if p < 0 else pw[p]
+        P = b.placement_R
+        t = b.placement_p
+        revolute = b.joint_type == REVOLUTE
+        c = np.cos(q[i]) if revolute else 1.0
+        s = np.sin(q[i]) if revolute else 0.0
+        slide = 0.0 if revolute else q[i]
+        # T = R_p P (world axes of the joint frame at q = 0), then Rot_z(q) or the slide
+        for a in range(3):
+            T0 = Rp[a, 0] * P[0, 0] + Rp[a, 1] * P[1, 0] + Rp[a, 2] * P[2, 0]
+            T1 = Rp[a, 0] * P[0, 1] + Rp[a, 1] * P[1, 1] + Rp[a, 2] * P[2, 1]
+            T2 = Rp[a, 0] * P[0, 2] + Rp[a, 1] * P[1, 2] + Rp[a, 2] * P[2, 2]
+            pw[i, a] = pp[a] + Rp[a, 0] * t[0] + Rp[a, 1] * t[1] + Rp[a, 2] * t[2] + T2 * slide
+            Rw[i, a, 0] = c * T0 + s * T1
+            Rw[i, a, 1] = c * T1 - s * T0
+            Rw[i, a, 2] = T2
+    ee_poses_into(arms, Rw, pw, ee_R, ee_p)
 
 
 @jit
@@ -69,24 +143,44 @@ def forward_kinematics(bodies, arms, q, Rb, pb):
     world (m); ee_R (m,3,3), ee_p (m,3) end-effector poses in the world (m).
     """
     n = bodies.shape[0]
+    m = arms.shape[0]
     E = np.empty((n, 3, 3))
     r = np.empty((n, 3))
     Rw = np.empty((n, 3, 3))
     pw = np.empty((n, 3))
-    ee_R = np.empty((arms.shape[0], 3, 3))
-    ee_p = np.empty((arms.shape[0], 3))
-    joint_transforms_into(bodies, q, E, r)
-    world_poses_into(bodies, E, r, Rb, pb, Rw, pw)
-    ee_poses_into(arms, Rw, pw, ee_R, ee_p)
+    ee_R = np.empty((m, 3, 3))
+    ee_p = np.empty((m, 3))
+    frames_into(bodies, arms, q, Rb, pb, E, r, Rw, pw, ee_R, ee_p)
     return E, r, Rw, pw, ee_R, ee_p
 
 
-@jit
-def add_joint_motion(joint_type, axis, rate, out):
-    """``out += S rate``: ``S = [axis; 0]`` (revolute) or ``[0; axis]`` (prismatic), body frame."""
-    o = 0 if joint_type == REVOLUTE else 3
+@jit_inline
+def transform_motion(E, r, m, out):
+    """``out = X m`` (RBDA eq. 2.24): ``[E ω; E (v + ω × r)]``; ``out`` must not alias ``m``."""
+    wx, wy, wz = m[0], m[1], m[2]
+    ux = m[3] + wy * r[2] - wz * r[1]
+    uy = m[4] + wz * r[0] - wx * r[2]
+    uz = m[5] + wx * r[1] - wy * r[0]
     for k in range(3):
-        out[o + k] += axis[k] * rate
+        out[k] = E[k, 0] * wx + E[k, 1] * wy + E[k, 2] * wz
+        out[3 + k] = E[k, 0] * ux + E[k, 1] * uy + E[k, 2] * uz
+
+
+@jit_inline
+def transform_force_to_parent(E, r, f, out, scale):
+    """``out += scale · Xᵀ f`` (RBDA eq. 2.25): ``[Eᵀ n + r × Eᵀ f; Eᵀ f]``."""
+    fx = E[0, 0] * f[3] + E[1, 0] * f[4] + E[2, 0] * f[5]
+    fy = E[0, 1] * f[3] + E[1, 1] * f[4] + E[2, 1] * f[5]
+    fz = E[0, 2] * f[3] + E[1, 2] * f[4] + E[2, 2] * f[5]
+    nx = E[0, 0] * f[0] + E[1, 0] * f[1] + E[2, 0] * f[2] + r[1] * fz - r[2] * fy
+    ny = E[0, 1] * f[0] + E[1, 1] * f[1] + E[2, 1] * f[2] + r[2] * fx - r[0] * fz
+    nz = E[0, 2] * f[0] + E[1, 2] * f[1] + E[2, 2] * f[2] + r[0] * fy - r[1] * fx
+    out[0] += scale * nx
+    out[1] += scale * ny
+    out[2] += scale * nz
+    out[3] += scale * fx
+    out[4] += scale * fy
+    out[5] += scale * fz
 
 
 @jit
@@ -100,8 +194,8 @@ def body_velocities_into(bodies, E, r, Vb, qd, xi, v):
     for i in range(bodies.shape[0]):
         b = bodies[i]
         vp = Vb if b.parent < 0 else v[b.parent]
-        motion_transform_into(E[i], r[i], vp, v[i])
-        add_joint_motion(b.joint_type, b.axis, qd[i], v[i])
+        transform_motion(E[i], r[i], vp, v[i])
+        v[i, axis_index(b.joint_type)] += qd[i]
         if use_xi:
             for k in range(6):
                 v[i, k] += xi[i, k]
@@ -113,29 +207,29 @@ def ee_twists_into(arms, Rw, v, ee_V):
     for j in range(arms.shape[0]):
         a = arms[j]
         vl = v[a.last]
-        u = np.empty(3)
-        for k in range(3):
-            u[k] = vl[3 + k]
-        cross3_add_into(vl[:3], a.tool_p, 1.0, u)          # v_o + ω × p_tool
+        p = a.tool_p
+        ux = vl[3] + vl[1] * p[2] - vl[2] * p[1]          # v_o + ω × p_tool
+        uy = vl[4] + vl[2] * p[0] - vl[0] * p[2]
+        uz = vl[5] + vl[0] * p[1] - vl[1] * p[0]
         R = Rw[a.last]
         for k in range(3):
             ee_V[j, k] = R[k, 0] * vl[0] + R[k, 1] * vl[1] + R[k, 2] * vl[2]
-            ee_V[j, 3 + k] = R[k, 0] * u[0] + R[k, 1] * u[1] + R[k, 2] * u[2]
+            ee_V[j, 3 + k] = R[k, 0] * ux + R[k, 1] * uy + R[k, 2] * uz
 
 
-@jit
+@jit_inline
 def base_twist_map_into(Rb, pb, point, out):
     """6×6 map from the base twist (body frame) to the world twist of a point rigidly on the base.
 
     ``[[Rb, 0], [−(point − pb)~ Rb, Rb]]``: the ``J_b`` block of Eq. 3 at ``point`` (3,), world.
     """
+    d0, d1, d2 = point[0] - pb[0], point[1] - pb[1], point[2] - pb[2]
     for c in range(3):
+        z0, z1, z2 = Rb[0, c], Rb[1, c], Rb[2, c]
         for k in range(3):
             out[k, c] = Rb[k, c]
             out[3 + k, 3 + c] = Rb[k, c]
             out[k, 3 + c] = 0.0
-        d0, d1, d2 = point[0] - pb[0], point[1] - pb[1], point[2] - pb[2]
-        z0, z1, z2 = Rb[0, c], Rb[1, c], Rb[2, c]
         out[3, c] = z1 * d2 - z2 * d1
         out[4, c] = z2 * d0 - z0 * d2
         out[5, c] = z0 * d1 - z1 * d0
@@ -146,27 +240,23 @@ def ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq):
     """End-effector Jacobians (Eq. 3–4), world frame, at each EE origin.
 
     Jb (6m, 6) maps the base twist (body frame); Jq (6m, n) maps ``q̇``. Rows of arm ``j``
-    are ``6j : 6j+6``; only the arm's own joints have non-zero columns.
+    are ``6j : 6j+6``; only the arm's own joints have non-zero columns. The joint axis in
+    the world is the body's z column ``Rw[i][:, 2]``.
     """
-    Jq[:, :] = 0.0
+    zero_fill(Jq)
     for j in range(arms.shape[0]):
         pe = ee_p[j]
-        base_twist_map_into(Rb, pb, pe, Jb[6 * j:6 * j + 6])
+        o = 6 * j
+        base_twist_map_into(Rb, pb, pe, Jb[o:o + 6])
         i = arms[j].last
         while i >= 0:
-            b = bodies[i]
-            z = np.empty(3)
-            for k in range(3):
-                z[k] = Rw[i, k, 0] * b.axis[0] + Rw[i, k, 1] * b.axis[1] + Rw[i, k, 2] * b.axis[2]
-            col = Jq[6 * j:6 * j + 6, i]
-            if b.joint_type == REVOLUTE:
-                d = pe - pw[i]
-                for k in range(3):
-                    col[k] = z[k]
-                col[3] = z[1] * d[2] - z[2] * d[1]
-                col[4] = z[2] * d[0] - z[0] * d[2]
-                col[5] = z[0] * d[1] - z[1] * d[0]
+            z0, z1, z2 = Rw[i, 0, 2], Rw[i, 1, 2], Rw[i, 2, 2]
+            if bodies[i].joint_type == REVOLUTE:
+                d0, d1, d2 = pe[0] - pw[i, 0], pe[1] - pw[i, 1], pe[2] - pw[i, 2]
+                Jq[o, i], Jq[o + 1, i], Jq[o + 2, i] = z0, z1, z2
+                Jq[o + 3, i] = z1 * d2 - z2 * d1
+                Jq[o + 4, i] = z2 * d0 - z0 * d2
+                Jq[o + 5, i] = z0 * d1 - z1 * d0
             else:
-                for k in range(3):
-                    col[3 + k] = z[k]
-            i = b.parent
+                Jq[o + 3, i], Jq[o + 4, i], Jq[o + 5, i] = z0, z1, z2
+            i = bodies[i].parent

@@ -67,7 +67,7 @@ def momentum_matrix(bodies, arms, system, Rb, pb, Rw, pw, R_o, p_o):
         rigid_inertia_apply_into(m[n], h[n], Ib[n], s, A[:, c])
     for i in range(n):
         b = bodies[i]
-        z = Rw[i] @ b.axis
+        z = np.ascontiguousarray(Rw[i, :, 2])   # the joint axis in the world
         s[:] = 0.0
         if b.joint_type == REVOLUTE:        # world-coordinate axis [z; p × z]
             s[:3] = z

@@ -10,16 +10,24 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.spatial.linalg3 import cross3_add_into, matvec3_add_into
-from coopdyn.spatial.pose import homogeneous, pose_error
+from coopdyn.spatial.linalg3 import zero_fill
+from coopdyn.spatial.linalg3 import matvec3_add_into
+from coopdyn.spatial.rotation import so3_log
 
 
 @jit
 def payload_pose(arms, ee_R, ee_p):
     """Payload pose ``T_w_o = T_w_e0 · G_0⁻¹`` from arm 0 → (R_o (3,3), p_o (3,) m), world."""
-    g = arms[0]
-    R_o = ee_R[0] @ g.grasp_R.T
-    p_o = ee_p[0] - R_o @ g.grasp_p
+    G = arms[0].grasp_R
+    t = arms[0].grasp_p
+    Re = ee_R[0]
+    R_o = np.empty((3, 3))
+    p_o = np.empty(3)
+    for i in range(3):
+        for k in range(3):
+            R_o[i, k] = Re[i, 0] * G[k, 0] + Re[i, 1] * G[k, 1] + Re[i, 2] * G[k, 2]
+    for i in range(3):
+        p_o[i] = ee_p[0, i] - (R_o[i, 0] * t[0] + R_o[i, 1] * t[1] + R_o[i, 2] * t[2])
     return R_o, p_o
 
 
@@ -37,7 +45,7 @@ def grasp_map_into(offsets, W):
 
     Block ``j`` is ``[[1, 0], [−r̃_j, 1]]`` for the offset ``r_j`` (3,) of grasp ``j``, world.
     """
-    W[:, :] = 0.0
+    zero_fill(W)
     for j in range(offsets.shape[0]):
         r = offsets[j]
         B = W[6 * j:6 * j + 6]
@@ -53,27 +61,54 @@ def grasp_map_into(offsets, W):
 
 @jit
 def closure_errors_into(arms, ee_R, ee_p, R_o, p_o, out):
-    """Closure error (m, 6) of each arm: ``pose_error(T_ej, T_w_o G_j)``, world frame (rad, m)."""
-    T_o = homogeneous(R_o, p_o)
+    """Closure error (m, 6) of each arm: ``[log(R_g R_eᵀ); p_g − p_e]``, world frame (rad, m).
+
+    ``(R_g, p_g) = (R_o G_R, p_o + R_o G_p)`` is the pose the grasp implies for the EE.
+    """
+    Rg = np.empty((3, 3))
+    M = np.empty((3, 3))
     for j in range(arms.shape[0]):
-        a = arms[j]
-        target = T_o @ homogeneous(a.grasp_R, a.grasp_p)
-        out[j] = pose_error(homogeneous(ee_R[j], ee_p[j]), target)
+        G = arms[j].grasp_R
+        t = arms[j].grasp_p
+        Re = ee_R[j]
+        for a in range(3):
+            for b in range(3):
+                Rg[a, b] = R_o[a, 0] * G[0, b] + R_o[a, 1] * G[1, b] + R_o[a, 2] * G[2, b]
+        for a in range(3):
+            for b in range(3):
+                M[a, b] = Rg[a, 0] * Re[b, 0] + Rg[a, 1] * Re[b, 1] + Rg[a, 2] * Re[b, 2]
+        w = so3_log(M)
+        for a in range(3):
+            out[j, a] = w[a]
+            out[j, 3 + a] = (p_o[a] + R_o[a, 0] * t[0] + R_o[a, 1] * t[1] + R_o[a, 2] * t[2]
+                             - ee_p[j, a])
 
 
 @jit
 def payload_twist(ee_V0, ee_p0, p_o):
     """Payload twist ``[ω; v_com]`` (6,), world, from arm 0's EE twist (6,) and position (3,)."""
     V = ee_V0.copy()
-    d = p_o - ee_p0
-    cross3_add_into(ee_V0[:3], d, 1.0, V[3:])
+    d0, d1, d2 = p_o[0] - ee_p0[0], p_o[1] - ee_p0[1], p_o[2] - ee_p0[2]
+    w0, w1, w2 = ee_V0[0], ee_V0[1], ee_V0[2]
+    V[3] += w1 * d2 - w2 * d1
+    V[4] += w2 * d0 - w0 * d2
+    V[5] += w0 * d1 - w1 * d0
     return V
 
 
 @jit
 def payload_world_inertia(system, R_o):
-    """Payload rotational inertia about its COM in world axes (3, 3), kg·m²."""
-    return R_o @ system[0].payload_inertia @ R_o.T
+    """Payload rotational inertia about its COM in world axes (3, 3), kg·m²: ``R I Rᵀ``."""
+    I = system[0].payload_inertia
+    T = np.empty((3, 3))
+    out = np.empty((3, 3))
+    for i in range(3):
+        for k in range(3):
+            T[i, k] = R_o[i, 0] * I[0, k] + R_o[i, 1] * I[1, k] + R_o[i, 2] * I[2, k]
+    for i in range(3):
+        for k in range(3):
+            out[i, k] = T[i, 0] * R_o[k, 0] + T[i, 1] * R_o[k, 1] + T[i, 2] * R_o[k, 2]
+    return out
 
 
 @jit
@@ -81,7 +116,9 @@ def payload_bias(system, I_world, omega):
     """Bias ``b_o = [ω × I ω; −m g]`` of ``M_o a_o + b_o = Wᵀ f_e`` (Eq. 17–18), world frame."""
     s = system[0]
     b = np.empty(6)
-    Iw = I_world @ omega
+    Iw = np.empty(3)
+    for i in range(3):
+        Iw[i] = I_world[i, 0] * omega[0] + I_world[i, 1] * omega[1] + I_world[i, 2] * omega[2]
     b[0] = omega[1] * Iw[2] - omega[2] * Iw[1]
     b[1] = omega[2] * Iw[0] - omega[0] * Iw[2]
     b[2] = omega[0] * Iw[1] - omega[1] * Iw[0]
@@ -94,7 +131,8 @@ def payload_bias(system, I_world, omega):
 def payload_mass_matrix(system, I_world):
     """``M_o = diag(I_world, m 1)`` (6, 6) of Eq. 17, world frame, about the COM."""
     M = np.zeros((6, 6))
-    M[:3, :3] = I_world
     for k in range(3):
+        for l in range(3):
+            M[k, l] = I_world[k, l]
         M[3 + k, 3 + k] = system[0].payload_mass
     return M

@@ -7,7 +7,7 @@ turns chains into the flat :class:`~coopdyn.model.compiled.Model`.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -39,3 +39,45 @@ class Chain:
 
     joints: tuple[ChainJoint, ...]
     tool: np.ndarray
+
+
+def rotation_onto_z(axis: np.ndarray) -> np.ndarray:
+    """A rotation ``R`` (3, 3) with ``R e_z = axis`` (unit): the least rotation that does it."""
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    z = np.array([0.0, 0.0, 1.0])
+    c = float(a @ z)
+    if c > 1.0 - 1e-15:
+        return np.eye(3)
+    if c < -1.0 + 1e-15:
+        return np.diag([1.0, -1.0, -1.0])          # half a turn about x
+    k = np.cross(z, a)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + K + K @ K / (1.0 + c)        # Rodrigues with sin = |k|, 1 − cos = |k|²/(1 + c)
+
+
+def _rotation4(R: np.ndarray) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = R
+    return T
+
+
+def z_aligned(chain: Chain) -> tuple[Chain, list[np.ndarray]]:
+    """The same chain with every joint axis along its body's z (RBDA's joint-frame convention).
+
+    Body frame ``k`` is replaced by ``B'_k = B_k R_k`` with ``R_k e_z = axis_k``. Since
+    ``R⁻¹ Rot(axis, q) R = Rot(z, q)``, placements become ``R_{k−1}ᵀ P_k R_k``, COMs and
+    inertias are rotated into ``B'_k`` and the tool becomes ``R_lastᵀ T_tool``. Returns the
+    new chain and the rotations ``R_k`` (3, 3) that map ``B'_k`` back to the front end's
+    link frames (``T_link = T_body · R_kᵀ``).
+    """
+    joints = []
+    rotations = []
+    previous = np.eye(3)
+    for joint in chain.joints:
+        R = rotation_onto_z(joint.axis)
+        joints.append(replace(
+            joint, placement=_rotation4(previous.T) @ joint.placement @ _rotation4(R),
+            axis=np.array([0.0, 0.0, 1.0]), com=R.T @ joint.com, inertia=R.T @ joint.inertia @ R))
+        rotations.append(R)
+        previous = R
+    return Chain(joints=tuple(joints), tool=_rotation4(previous.T) @ chain.tool), rotations

@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn.model.chain import Chain
+from coopdyn.model.chain import Chain, z_aligned
 from coopdyn.model.compiled import ARM_DTYPE, BODY_DTYPE, SYSTEM_DTYPE, Model
 from coopdyn.model.description import Arm, Description, grasp_for
 from coopdyn.model.dh import dh_chain
 from coopdyn.model.errors import ModelError
-from coopdyn.spatial import spatial_inertia_parameters
+from coopdyn.spatial import spatial_inertia, spatial_inertia_parameters
+
+_parameters = spatial_inertia_parameters.py_func   # plain Python: compiling a model compiles
+_inertia6 = spatial_inertia.py_func                # no kernel
 
 
 def arm_chain(arm, index: int) -> Chain:
@@ -24,8 +27,14 @@ def arm_chain(arm, index: int) -> Chain:
 
 
 def compile_model(description: Description) -> Model:
-    """Flatten the description into the kernel arrays of :class:`Model`."""
-    chains = [arm_chain(arm, i) for i, arm in enumerate(description.arms)]
+    """Flatten the description into the kernel arrays of :class:`Model`.
+
+    Joint axes are aligned with the body z axes (:func:`coopdyn.model.chain.z_aligned`), so
+    every kernel's motion subspace is ``e_z`` (revolute) or ``e_{v,z}`` (prismatic); each
+    body keeps ``link_R``, its frame's orientation in the front end's link frame.
+    """
+    aligned = [z_aligned(arm_chain(arm, i)) for i, arm in enumerate(description.arms)]
+    chains = [c for c, _ in aligned]
     n = sum(len(c.joints) for c in chains)
     bodies = np.zeros(n, dtype=BODY_DTYPE)
     arms = np.zeros(len(chains), dtype=ARM_DTYPE)
@@ -33,7 +42,7 @@ def compile_model(description: Description) -> Model:
     i = 0
     for j, (arm, chain) in enumerate(zip(description.arms, chains)):
         arms[j]["first"] = i
-        for k, joint in enumerate(chain.joints):
+        for k, (joint, link_R) in enumerate(zip(chain.joints, aligned[j][1])):
             placement = arm.mount.matrix @ joint.placement if k == 0 else joint.placement
             b = bodies[i]
             b["parent"] = -1 if k == 0 else i - 1
@@ -41,9 +50,10 @@ def compile_model(description: Description) -> Model:
             b["arm"] = j
             b["placement_R"] = placement[:3, :3]
             b["placement_p"] = placement[:3, 3]
-            b["axis"] = joint.axis / np.linalg.norm(joint.axis)
+            b["link_R"] = link_R
             b["mass"] = joint.mass
-            b["h"], b["Ibar"] = spatial_inertia_parameters(joint.mass, joint.com, joint.inertia)
+            b["h"], b["Ibar"] = _parameters(joint.mass, joint.com, joint.inertia)
+            b["I6"] = _inertia6(joint.mass, joint.com, joint.inertia)
             b["lower"], b["upper"], b["velocity_limit"], b["effort_limit"] = joint.limits
             joint_names.append(joint.name)
             i += 1
@@ -79,14 +89,17 @@ def _system_record(description: Description) -> np.ndarray:
     s["fixed_base"] = base.fixed
     if not base.fixed:
         s["base_mass"] = base.mass
-        h, Ibar = spatial_inertia_parameters(float(base.mass), np.array(base.com, float),
+        h, Ibar = _parameters(float(base.mass), np.array(base.com, float),
                                              base.inertia.matrix)
         s["base_h"] = h
         s["base_Ibar"] = Ibar
+        s["base_I6"] = _inertia6(float(base.mass), np.array(base.com, float), base.inertia.matrix)
     payload = description.payload
     s["has_payload"] = payload is not None
     if payload is not None:
         s["payload_mass"] = payload.mass
         s["payload_inertia"] = payload.inertia.matrix
+        l2 = float(np.mean([np.dot(g.xyz, g.xyz) for g in payload.grasps]))
+        s["grasp_length_sq"] = l2 if l2 > 1e-18 else 1.0   # the load-distribution metric
     s["gravity"] = description.gravity
     return s

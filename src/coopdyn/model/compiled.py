@@ -11,7 +11,9 @@ arguments for the whole model:
 
 ``bodies`` (n,) of :data:`BODY_DTYPE`
     per body: parent index, joint type, joint placement in the parent at ``q = 0``,
-    joint axis (body frame), inertia about the body origin ``(m, h, Ī)``, limits.
+    inertia about the body origin ``(m, h, Ī)``, limits. The joint axis is the body frame's
+    z axis (revolute: ``S = [e_z; 0]``, prismatic: ``S = [0; e_z]``); ``link_R`` orients the
+    body frame in the link frame of the DH or URDF description.
 ``arms`` (m,) of :data:`ARM_DTYPE`
     per arm: first and last body, tool (EE) frame in the last body, grasp (EE frame in
     the payload frame).
@@ -21,7 +23,7 @@ arguments for the whole model:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -34,10 +36,12 @@ BODY_DTYPE = np.dtype([
     ("arm", np.int64),                  # index of the arm the body belongs to
     ("placement_R", np.float64, (3, 3)),  # joint frame in the parent frame at q = 0
     ("placement_p", np.float64, (3,)),    # m, parent frame
-    ("axis", np.float64, (3,)),         # unit joint axis, body frame
+    ("link_R", np.float64, (3, 3)),     # body frame in the front end's link frame
+                                        # (the joint axis is the body z axis)
     ("mass", np.float64),               # kg
     ("h", np.float64, (3,)),            # first moment m·c, kg·m, body frame
     ("Ibar", np.float64, (3, 3)),       # rotational inertia about the body origin, kg·m²
+    ("I6", np.float64, (6, 6)),         # the same inertia as a 6×6 spatial matrix
     ("lower", np.float64),              # position limits, rad or m (±inf if none)
     ("upper", np.float64),
     ("velocity_limit", np.float64),     # rad/s or m/s (inf if none)
@@ -58,9 +62,11 @@ SYSTEM_DTYPE = np.dtype([
     ("base_mass", np.float64),          # kg (0 for a fixed base)
     ("base_h", np.float64, (3,)),       # kg·m, base frame
     ("base_Ibar", np.float64, (3, 3)),  # about the base origin, kg·m², base axes
+    ("base_I6", np.float64, (6, 6)),    # the same as a 6×6 spatial matrix
     ("has_payload", np.bool_),
     ("payload_mass", np.float64),       # kg
     ("payload_inertia", np.float64, (3, 3)),  # about its COM, payload axes, kg·m²
+    ("grasp_length_sq", np.float64),    # ℓ² = mean |grasp offset|², m² (1 if all zero)
     ("gravity", np.float64, (3,)),      # world frame, m/s²
 ], align=True)
 
@@ -80,35 +86,23 @@ class Model:
     arm_names: tuple[str, ...]
     joint_names: tuple[str, ...]
     home: np.ndarray  # (n,) home joint positions, rad or m
+    n_joints: int = field(init=False)       # joint variables n (= moving bodies)
+    n_arms: int = field(init=False)         # arms m
+    fixed_base: bool = field(init=False)    # the base cannot move
+    has_payload: bool = field(init=False)   # the arms hold a common payload
+    n_velocities: int = field(init=False)   # size of [V_b; q̇]: n + 6, or n for a fixed base
+    state_size: int = field(init=False)     # size of a state vector: 13 + 2n
 
     def __post_init__(self):
         for a in (self.bodies, self.arms, self.system, self.home):
             _frozen(a)
-
-    @property
-    def n_joints(self) -> int:
-        """Number of joint variables ``n`` (= number of moving bodies)."""
-        return int(self.bodies.shape[0])
-
-    @property
-    def n_arms(self) -> int:
-        """Number of arms ``m``."""
-        return int(self.arms.shape[0])
-
-    @property
-    def fixed_base(self) -> bool:
-        """True when the base cannot move."""
-        return bool(self.system[0]["fixed_base"])
-
-    @property
-    def has_payload(self) -> bool:
-        """True when the arms hold a common payload."""
-        return bool(self.system[0]["has_payload"])
-
-    @property
-    def n_velocities(self) -> int:
-        """Size of the generalized velocity ``[V_b; q̇]``: ``n + 6``, or ``n`` for a fixed base."""
-        return self.n_joints + (0 if self.fixed_base else 6)
+        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        set_("n_joints", int(self.bodies.shape[0]))
+        set_("n_arms", int(self.arms.shape[0]))
+        set_("fixed_base", bool(self.system[0]["fixed_base"]))
+        set_("has_payload", bool(self.system[0]["has_payload"]))
+        set_("n_velocities", self.n_joints + (0 if self.fixed_base else 6))
+        set_("state_size", 13 + 2 * self.n_joints)
 
     @property
     def gravity(self) -> np.ndarray:

@@ -47,7 +47,9 @@ class Pose:
     @property
     def matrix(self) -> np.ndarray:
         """4×4 homogeneous matrix of the frame in its parent frame."""
-        return homogeneous(rpy_to_rotation(np.array(self.rpy, float)), np.array(self.xyz, float))
+        # the plain-Python versions: building a model compiles no kernel
+        return homogeneous.py_func(rpy_to_rotation.py_func(np.array(self.rpy, float)),
+                                   np.array(self.xyz, float))
 
 
 @dataclass(frozen=True)

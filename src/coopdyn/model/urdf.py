@@ -152,7 +152,7 @@ def _origin(origin) -> np.ndarray:
         return np.eye(4)
     xyz = np.array(origin.xyz if origin.xyz is not None else (0.0, 0.0, 0.0), float)
     rpy = np.array(origin.rpy if origin.rpy is not None else (0.0, 0.0, 0.0), float)
-    return homogeneous(rpy_to_rotation(rpy), xyz)
+    return homogeneous.py_func(rpy_to_rotation.py_func(rpy), xyz)   # no kernel compile
 
 
 def _axis(joint, urdf: str) -> np.ndarray:

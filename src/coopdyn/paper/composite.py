@@ -219,7 +219,7 @@ def composite_matrices(system, state, xi=None, xi_dot=None) -> CompositeMatrices
     Phi = np.zeros((6 * N, N))
     for i in range(N):
         o = 0 if bodies[i]["joint_type"] == REVOLUTE else 3
-        Phi[6 * i + o:6 * i + o + 3, i] = bodies[i]["axis"]
+        Phi[6 * i + o + 2, i] = 1.0     # joint axes are the link z axes in the compiled model
 
     # Eq. 2: link velocities
     V = X_b @ V_b + X @ (Phi @ qd + xi)

@@ -48,7 +48,7 @@ def row_diagnostics(bodies, arms, system, X, FE, pose, twist, P, T, closure, int
             closure_errors_into(arms, ee_R, ee_p, R_o, p_o, closure[k])
             offsets = np.empty((m, 3))
             grasp_offsets_into(arms, R_o, offsets)
-            internal[k] = internal_part(offsets, FE[k])
+            internal[k] = internal_part(offsets, system[0].grasp_length_sq, FE[k])
         pose[k, :3, :3] = R_o
         pose[k, :3, 3] = p_o
         pose[k, 3, 3] = 1.0

@@ -12,10 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.algorithms.constrained import STATUS_OK, STATUS_REDUNDANT, closed_chain_forward
+from coopdyn.algorithms.constrained import (
+    STATUS_OK, STATUS_REDUNDANT, all_finite, closed_chain_forward,
+)
+from coopdyn.algorithms.baumgarte import baumgarte_rhs
+from coopdyn.algorithms.kinematics import base_rotation
 from coopdyn.simulation.profile import profile_value
 from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
-from coopdyn.spatial.rotation import quat_to_rotation
 
 OK = 0
 NAN = 1
@@ -23,6 +26,7 @@ CLOSURE = 2
 SINGULAR = 3
 STATUS_NAMES = ("ok", "nan", "closure", "singular")
 NONFINITE_INPUT = -1  # derivative status: the state or the inputs held NaN or inf
+_NO_EXTRA = np.zeros(0)
 
 
 @jit
@@ -35,26 +39,31 @@ def unpack(x, n):
 def derivative(bodies, arms, system, x, tau, base_wrench, kp, kd):
     """``(ẋ (13+2n,), payload_acc (6,), ee_f (m,6), fd status)`` of the closed chain at ``x``."""
     n = bodies.shape[0]
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(tau)) and np.all(np.isfinite(base_wrench))):
+    if not (all_finite(x) and all_finite(tau) and all_finite(base_wrench)):
         return np.full_like(x, np.nan), np.zeros(6), np.zeros((arms.shape[0], 6)), NONFINITE_INPUT
     pb, quat, Vb, q, qd = unpack(x, n)
-    qn = quat / np.sqrt(quat @ quat)
-    Rb = quat_to_rotation(qn)
+    Rb = base_rotation(quat)
+    extra = _NO_EXTRA
+    if (kp != 0.0 or kd != 0.0) and system[0].has_payload:
+        extra = baumgarte_rhs(bodies, arms, system, x, kp, kd)
     ab, qdd, a_o, f_e, status = closed_chain_forward(bodies, arms, system, q, qd, Rb,
                                                      np.ascontiguousarray(pb),
                                                      np.ascontiguousarray(Vb), tau, base_wrench,
-                                                     kp, kd)
+                                                     extra)
     xd = np.empty_like(x)
-    xd[0:3] = Rb @ Vb[3:]
+    for k in range(3):
+        xd[k] = Rb[k, 0] * Vb[3] + Rb[k, 1] * Vb[4] + Rb[k, 2] * Vb[5]
     w = Vb[:3]
     x0, y0, z0, w0 = quat[0], quat[1], quat[2], quat[3]
     xd[3] = 0.5 * (w0 * w[0] + y0 * w[2] - z0 * w[1])      # ½ q ⊗ (ω, 0)
     xd[4] = 0.5 * (w0 * w[1] + z0 * w[0] - x0 * w[2])
     xd[5] = 0.5 * (w0 * w[2] + x0 * w[1] - y0 * w[0])
     xd[6] = -0.5 * (x0 * w[0] + y0 * w[1] + z0 * w[2])
-    xd[7:13] = ab
-    xd[13:13 + n] = qd
-    xd[13 + n:] = qdd
+    for k in range(6):
+        xd[7 + k] = ab[k]
+    for i in range(n):
+        xd[13 + i] = qd[i]
+        xd[13 + n + i] = qdd[i]
     return xd, a_o, f_e, status
 
 
@@ -93,8 +102,9 @@ def rk4_step(bodies, arms, system, x, t, dt, tau, fb_extra, wtimes, wvalues, wmo
         return x_next, NAN, k1, a_o, f_e, f0
     if status != OK:
         return x_next, status, k1, a_o, f_e, f0
-    quat = x_next[3:7]
-    x_next[3:7] = quat / np.sqrt(quat @ quat)
+    norm = np.sqrt(x_next[3] ** 2 + x_next[4] ** 2 + x_next[5] ** 2 + x_next[6] ** 2)
+    for k in range(3, 7):
+        x_next[k] /= norm
     if project:
         x_next, flag = project_state(bodies, arms, system, x_next, proj_tol, fail_tol)
         if flag == PROJECTION_FAILED:

@@ -15,7 +15,10 @@ from coopdyn.algorithms.closure import (
     close_chain_newton, closure_residual, constraint_jacobian, kinetic_metric,
     project_velocity_kernel,
 )
+from coopdyn.algorithms.dense import cholesky_solve
+from coopdyn.algorithms.cframe import ee_twists_c_into
 from coopdyn.algorithms.kinematics import forward_kinematics
+from coopdyn.algorithms.rnea import tree_state
 from coopdyn.spatial.rotation import quat_to_rotation, rotation_to_quat
 
 PROJECTION_SKIPPED = 0
@@ -26,7 +29,35 @@ PROJECTION_FAILED = 2
 @jit
 def _metric_inverse(bodies, arms, system, q, Rb, pb):
     E, r, Rw, pw, ee_R, ee_p = forward_kinematics(bodies, arms, q, Rb, pb)
-    return np.linalg.inv(kinetic_metric(bodies, arms, system, E, r, Rb, pb, Rw, pw, ee_R, ee_p))
+    H = kinetic_metric(bodies, arms, system, E, r, Rb, pb, Rw, pw, ee_R, ee_p)
+    Winv, ok = cholesky_solve(H, np.eye(H.shape[0]))
+    return Winv
+
+
+@jit
+def relative_twist_error(bodies, arms, system, Rb, pb, Vb, q, qd):
+    """Largest entry of ``G ν``: each EE's twist relative to arm 0's carried to it (rad/s, m/s).
+
+    The same residual as :func:`coopdyn.algorithms.closure.constraint_jacobian` gives, from the
+    EE twists alone (no Jacobian is built).
+    """
+    m = arms.shape[0]
+    Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(bodies, arms, system, q, qd, Rb, pb, Vb)
+    ee_V = np.empty((m, 6))
+    ee_twists_c_into(arms, ee_p, pb, v, ee_V)
+    w = ee_V[0, :3]
+    worst = 0.0
+    for j in range(1, m):
+        d0, d1, d2 = ee_p[j, 0] - ee_p[0, 0], ee_p[j, 1] - ee_p[0, 1], ee_p[j, 2] - ee_p[0, 2]
+        rel = np.empty(6)
+        for k in range(3):
+            rel[k] = ee_V[j, k] - w[k]
+        rel[3] = ee_V[j, 3] - ee_V[0, 3] - (w[1] * d2 - w[2] * d1)
+        rel[4] = ee_V[j, 4] - ee_V[0, 4] - (w[2] * d0 - w[0] * d2)
+        rel[5] = ee_V[j, 5] - ee_V[0, 5] - (w[0] * d1 - w[1] * d0)
+        for k in range(6):
+            worst = max(worst, abs(rel[k]))
+    return worst
 
 
 @jit
@@ -56,14 +87,14 @@ def project_state(bodies, arms, system, x, tol, fail_tol):
         y[13:13 + n] = q
         e, Rw, pw, ee_p = closure_residual(bodies, arms, q, Rb, pb)
         flag = PROJECTION_APPLIED
-    G = constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p)
     nu = np.empty(nb + n)
     nu[:nb] = y[7:7 + nb]
     nu[nb:] = y[13 + n:]
     scale = max(1e-3, np.max(np.abs(nu)))
-    if np.max(np.abs(G @ nu)) > tol * scale:
+    if relative_twist_error(bodies, arms, system, Rb, pb, y[7:13], y[13:13 + n], y[13 + n:]) > tol * scale:
+        G = constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p)
         Winv = _metric_inverse(bodies, arms, system, q, Rb, pb)
-        nu = project_velocity_kernel(G, Winv, nu, 1e-12)
+        nu = project_velocity_kernel(G, Winv, nu)
         y[7:7 + nb] = nu[:nb]
         y[13 + n:] = nu[nb:]
         flag = PROJECTION_APPLIED

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit, jit_inline
 from coopdyn.spatial.rotation import skew
 
 
@@ -41,7 +41,7 @@ def spatial_inertia(mass, com, inertia_com):
     return I
 
 
-@jit
+@jit_inline
 def rigid_inertia_apply_into(m, h, Ibar, v, out):
     """``out = I v`` = ``[Ī ω + h × v_o; m v_o − h × ω]`` for the inertia ``(m, h, Ī)``."""
     w0, w1, w2, u0, u1, u2 = v[0], v[1], v[2], v[3], v[4], v[5]
@@ -63,7 +63,7 @@ def rigid_inertia_apply(m, h, Ibar, v):
     return out
 
 
-@jit
+@jit_inline
 def rigid_inertia_to_parent_add(m, h, Ibar, E, r, h_acc, Ibar_acc):
     """Add ``Xᵀ I X`` (B → A coordinates) of ``(m, h, Ī)`` to ``(h_acc, Ī_acc)``.
 
@@ -105,21 +105,21 @@ def rigid_inertia_to_parent(m, h, Ibar, E, r):
     return h_acc, Ibar_acc
 
 
-@jit
+@jit_inline
 def rigid_inertia_matrix_into(m, h, Ibar, out):
-    """The 6×6 matrix ``[[Ī, h̃], [h̃ᵀ, m 1]]`` of the inertia ``(m, h, Ī)`` into ``out``."""
-    out[:, :] = 0.0
-    out[:3, :3] = Ibar
-    out[0, 4] = -h[2]
-    out[0, 5] = h[1]
-    out[1, 3] = h[2]
-    out[1, 5] = -h[0]
-    out[2, 3] = -h[1]
-    out[2, 4] = h[0]
+    """The 6×6 matrix ``[[Ī, h̃], [h̃ᵀ, m 1]]`` of the inertia ``(m, h, Ī)`` into ``out`` (element-wise:
+    slice assignment is slow in compiled code)."""
+    h0, h1, h2 = h[0], h[1], h[2]
     for i in range(3):
         for j in range(3):
-            out[3 + j, i] = out[i, 3 + j]
-        out[3 + i, 3 + i] = m
+            out[i, j] = Ibar[i, j]
+            out[3 + i, 3 + j] = m if i == j else 0.0
+    out[0, 3], out[0, 4], out[0, 5] = 0.0, -h2, h1
+    out[1, 3], out[1, 4], out[1, 5] = h2, 0.0, -h0
+    out[2, 3], out[2, 4], out[2, 5] = -h1, h0, 0.0
+    out[3, 0], out[4, 0], out[5, 0] = 0.0, -h2, h1
+    out[3, 1], out[4, 1], out[5, 1] = h2, 0.0, -h0
+    out[3, 2], out[4, 2], out[5, 2] = -h1, h0, 0.0
 
 
 @jit

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit_inline
 
 
-@jit
+@jit_inline
 def matmul3_into(A, B, out):
     """``out = A B`` for 3×3 matrices (``out`` must not alias ``A`` or ``B``)."""
     for i in range(3):
@@ -13,7 +13,7 @@ def matmul3_into(A, B, out):
             out[i, j] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
 
 
-@jit
+@jit_inline
 def matmul3_transpose_into(A, B, out):
     """``out = (A B)ᵀ = Bᵀ Aᵀ`` for 3×3 matrices (``out`` must not alias ``A`` or ``B``)."""
     for i in range(3):
@@ -21,23 +21,41 @@ def matmul3_transpose_into(A, B, out):
             out[j, i] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
 
 
-@jit
+@jit_inline
 def matvec3_add_into(A, x, scale, out):
     """``out += scale · A x`` for a 3×3 ``A`` and 3-vector ``x``."""
     for i in range(3):
         out[i] += scale * (A[i, 0] * x[0] + A[i, 1] * x[1] + A[i, 2] * x[2])
 
 
-@jit
+@jit_inline
 def matTvec3_into(A, x, out):
     """``out = Aᵀ x`` for a 3×3 ``A`` and 3-vector ``x``."""
     for i in range(3):
         out[i] = A[0, i] * x[0] + A[1, i] * x[1] + A[2, i] * x[2]
 
 
-@jit
+@jit_inline
 def cross3_add_into(a, b, scale, out):
     """``out += scale · (a × b)`` for 3-vectors."""
     out[0] += scale * (a[1] * b[2] - a[2] * b[1])
     out[1] += scale * (a[2] * b[0] - a[0] * b[2])
     out[2] += scale * (a[0] * b[1] - a[1] * b[0])
+
+
+@jit_inline
+def zero_fill(a):
+    """``a[...] = 0`` for a C-contiguous array, element by element (slice assignment compiles to
+    a much slower generic broadcast)."""
+    flat = a.reshape(-1)
+    for k in range(flat.shape[0]):
+        flat[k] = 0.0
+
+
+@jit_inline
+def copy_into(src, dst):
+    """``dst[...] = src`` for C-contiguous arrays of one shape, element by element."""
+    s = src.reshape(-1)
+    d = dst.reshape(-1)
+    for k in range(s.shape[0]):
+        d[k] = s[k]

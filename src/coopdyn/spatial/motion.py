@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit, jit_inline
 from coopdyn.spatial.rotation import skew
 
 
-@jit
+@jit_inline
 def motion_transform_into(E, r, m, out):
     """``out = X m``: motion (6,) in A coordinates → B coordinates."""
     wx, wy, wz = m[0], m[1], m[2]
@@ -29,7 +29,7 @@ def motion_transform_into(E, r, m, out):
         out[3 + k] = E[k, 0] * ux + E[k, 1] * uy + E[k, 2] * uz
 
 
-@jit
+@jit_inline
 def motion_transform_inverse_into(E, r, m, out):
     """``out = X⁻¹ m``: motion (6,) in B coordinates → A coordinates."""
     for k in range(3):
@@ -41,7 +41,7 @@ def motion_transform_inverse_into(E, r, m, out):
     out[5] += r[0] * wy - r[1] * wx
 
 
-@jit
+@jit_inline
 def force_transform_transpose_into(E, r, f, out):
     """``out = Xᵀ f``: force (6,) in B coordinates → A coordinates (RBDA eq. 2.25)."""
     for k in range(3):
@@ -53,7 +53,7 @@ def force_transform_transpose_into(E, r, f, out):
     out[2] += r[0] * fy - r[1] * fx
 
 
-@jit
+@jit_inline
 def cross_motion_into(v, m, out):
     """``out = v × m`` (RBDA eq. 2.31): v, m motion vectors (6,)."""
     w0, w1, w2, u0, u1, u2 = v[0], v[1], v[2], v[3], v[4], v[5]
@@ -66,7 +66,7 @@ def cross_motion_into(v, m, out):
     out[5] = w0 * b1 - w1 * b0 + u0 * a1 - u1 * a0
 
 
-@jit
+@jit_inline
 def cross_force_into(v, f, out):
     """``out = v ×* f`` (RBDA eq. 2.32): v motion (6,), f force (6,)."""
     w0, w1, w2, u0, u1, u2 = v[0], v[1], v[2], v[3], v[4], v[5]
