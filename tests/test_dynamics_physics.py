@@ -171,3 +171,42 @@ def test_load_distribution_is_least_norm_and_exact():
     assert_rel(W.T @ g.ravel(), f_o, what="squeeze leaves the resultant")
     assert_rel(cd.internal_wrenches(system, state, g), squeeze, rtol=1e-6, scale=40.0,
                what="internal part recovered")
+
+
+def test_forward_dynamics_batch_matches_single_calls():
+    rng = np.random.default_rng(13)
+    cases = [make_case(rng, random_description(rng, [6, 7], gravity=True)) for _ in range(1)]
+    case = cases[0]
+    s = case.system
+    states = [case.state.replace(qd=case.state.qd * k) for k in (0.0, 0.5, 1.0, 2.0)]
+    tau = rng.normal(size=(4, s.n_joints))
+    fb = rng.normal(size=(4, 6))
+    batch = cd.forward_dynamics_batch(
+        s, [x.base_position for x in states], [x.base_quaternion for x in states],
+        [x.base_twist for x in states], [x.q for x in states], [x.qd for x in states], tau, fb)
+    assert len(batch) == 4 and batch.qdd.shape == (4, s.n_joints)
+    assert batch.ee_wrenches.shape == (4, s.n_arms, 6) and batch.regular.all()
+    for k, x in enumerate(states):
+        one = cd.forward_dynamics(s, x, tau[k], base_wrench=fb[k])
+        np.testing.assert_array_equal(batch.qdd[k], one.qdd)
+        np.testing.assert_array_equal(batch.base_acc[k], one.base_acc)
+        np.testing.assert_array_equal(batch.ee_wrenches[k], one.ee_wrenches)
+    tau[2, 0] = np.nan
+    with pytest.raises(ValueError, match="rows \\[2\\]"):
+        cd.forward_dynamics_batch(s, [x.base_position for x in states],
+                                  [x.base_quaternion for x in states],
+                                  [x.base_twist for x in states], [x.q for x in states],
+                                  [x.qd for x in states], tau, fb)
+
+
+def test_nonfinite_inputs_are_rejected_by_the_kernels():
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    tau = np.zeros(system.n_joints)
+    tau[3] = np.inf
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        cd.forward_dynamics(system, state, tau)
+    with pytest.raises(ValueError, match="NaN or infinite"):
+        cd.inverse_dynamics(system, state, tau)
+    with pytest.raises(ValueError, match="shape"):
+        cd.forward_dynamics(system, state, np.zeros(3))

@@ -28,10 +28,12 @@ from coopdyn.kinematics import (
 )
 from coopdyn.dynamics import (
     ForwardDynamics,
+    ForwardDynamicsBatch,
     InverseDynamics,
     aba,
     consistent_accelerations,
     forward_dynamics,
+    forward_dynamics_batch,
     grasp_map,
     internal_wrenches,
     inverse_dynamics,
@@ -47,8 +49,10 @@ from coopdyn.state import State
 __version__ = "0.1.0"
 
 __all__ = [
-    "ClosureError", "ForwardDynamics", "InverseDynamics", "Kinematics", "ModelError", "State",
-    "System", "__version__", "aba", "consistent_accelerations", "forward_dynamics", "grasp_map",
+    "ClosureError", "ForwardDynamics", "ForwardDynamicsBatch", "InverseDynamics", "Kinematics",
+    "ModelError", "State",
+    "System", "__version__", "aba", "consistent_accelerations", "forward_dynamics",
+    "forward_dynamics_batch", "grasp_map",
     "internal_wrenches", "inverse_dynamics", "load_distribution", "mass_matrix",
     "nonlinear_effects", "rnea", "simulate", "Trajectory", "WrenchProfile",
     "base_twist_from_momentum", "control", "close_chain", "constraint_jacobian", "ee_jacobians",
