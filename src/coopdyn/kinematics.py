@@ -8,6 +8,7 @@ momentum is ``[L about the world origin; p]`` in the world frame.
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,8 +16,8 @@ import numpy as np
 from coopdyn.algorithms import closure as _closure
 from coopdyn.algorithms import kinematics as _kin
 from coopdyn.algorithms import momentum as _mom
+from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import payload as _pay
-from coopdyn.spatial import homogeneous
 from coopdyn.state import State, check_state
 
 _NO_XI = np.zeros((0, 6))
@@ -26,26 +27,14 @@ class ClosureError(RuntimeError):
     """The grasp loops could not be closed (or held closed)."""
 
 
-@dataclass(frozen=True, eq=False)
-class _Frames:
-    """Kernel frames at one state (internal)."""
-
-    E: np.ndarray
-    r: np.ndarray
-    Rw: np.ndarray
-    pw: np.ndarray
-    ee_R: np.ndarray
-    ee_p: np.ndarray
-    Rb: np.ndarray
-    pb: np.ndarray
+_Frames = namedtuple("_Frames", "Rb pb E r Rw pw ee_R ee_p")
+"""Kernel frames at one state (internal): base pose, parent transforms, body and EE poses."""
 
 
 def _frames(system, state: State) -> _Frames:
     check_state(system, state)
     m = system.model
-    Rb = state.base_rotation
-    pb = np.ascontiguousarray(state.base_position)
-    return _Frames(*_kin.forward_kinematics(m.bodies, m.arms, state.q, Rb, pb), Rb, pb)
+    return _Frames(*_obs.frames_state(m.bodies, m.arms, state.vector))
 
 
 def _prescribed(system, prescribed_motion) -> np.ndarray:
@@ -84,35 +73,13 @@ class Kinematics:
     closure_error: np.ndarray
 
 
-def _poses(R, p) -> np.ndarray:
-    T = np.zeros((R.shape[0], 4, 4))
-    T[:, :3, :3] = R
-    T[:, :3, 3] = p
-    T[:, 3, 3] = 1.0
-    return T
-
-
 def forward_kinematics(system, state: State) -> Kinematics:
     """Poses of the base, every link, every end-effector and the payload (Eq. 1)."""
-    f = _frames(system, state)
-    closure = np.zeros((system.n_arms, 6))
-    payload = None
-    if system.has_payload:
-        R_o, p_o = _pay.payload_pose(system.model.arms, f.ee_R, f.ee_p)
-        _pay.closure_errors_into(system.model.arms, f.ee_R, f.ee_p, R_o, p_o, closure)
-        payload = homogeneous(R_o, p_o)
-    link_R = system.model.bodies["link_R"]          # kernel body frames → link frames
-    return Kinematics(base_pose=homogeneous(f.Rb, f.pb),
-                      link_poses=_poses(f.Rw @ link_R.transpose(0, 2, 1), f.pw),
-                      ee_poses=_poses(f.ee_R, f.ee_p), payload_pose=payload,
-                      closure_error=closure)
-
-
-def _velocities(system, state, f: _Frames, xi) -> np.ndarray:
-    v = np.empty((system.n_joints, 6))
-    _kin.body_velocities_into(system.model.bodies, f.E, f.r, np.ascontiguousarray(state.base_twist),
-                              state.qd, xi, v)
-    return v
+    check_state(system, state)
+    m = system.model
+    base, links, ees, payload, closure = _obs.poses_state(m.bodies, m.arms, m.system, state.vector)
+    return Kinematics(base_pose=base, link_poses=links, ee_poses=ees,
+                      payload_pose=payload if m.has_payload else None, closure_error=closure)
 
 
 def link_velocities(system, state: State, *, prescribed_motion=None) -> np.ndarray:
@@ -122,14 +89,8 @@ def link_velocities(system, state: State, *, prescribed_motion=None) -> np.ndarr
         ``Φ q̇`` (a prescribed or rheonomic joint), body-frame ``[ω; v]`` of joint k.
     """
     f = _frames(system, state)
-    v = _velocities(system, state, f, _prescribed(system, prescribed_motion))
-    return _rotate_motions(system.model.bodies["link_R"], v)
-
-
-def _ee_twists(system, state, f, xi) -> np.ndarray:
-    V = np.empty((system.n_arms, 6))
-    _kin.ee_twists_into(system.model.arms, f.Rw, _velocities(system, state, f, xi), V)
-    return V
+    return _obs.link_velocities_state(system.model.bodies, state.vector,
+                                      _prescribed(system, prescribed_motion), f.E, f.r)
 
 
 def ee_twists(system, state: State, *, prescribed_motion=None) -> np.ndarray:
@@ -138,8 +99,10 @@ def ee_twists(system, state: State, *, prescribed_motion=None) -> np.ndarray:
     ``v_e`` is the velocity of the EE-frame origin. ``prescribed_motion`` as in
     :func:`link_velocities`.
     """
-    f = _frames(system, state)
-    return _ee_twists(system, state, f, _prescribed(system, prescribed_motion))
+    check_state(system, state)
+    m = system.model
+    return _obs.ee_twists_state(m.bodies, m.arms, m.system, state.vector,
+                                _prescribed(system, prescribed_motion))
 
 
 def _jacobians(system, f: _Frames):
@@ -156,7 +119,9 @@ def ee_jacobians(system, state: State) -> tuple[np.ndarray, np.ndarray]:
     Returns ``(Jb, Jq)``: Jb (6m, 6) for the base twist (body frame) and Jq (6m, n) for
     ``q̇``, so that ``ee_twists(...).ravel() == Jb @ base_twist + Jq @ qd``.
     """
-    return _jacobians(system, _frames(system, state))
+    check_state(system, state)
+    m = system.model
+    return _obs.ee_jacobians_state(m.bodies, m.arms, state.vector)
 
 
 def _require_payload(system, what: str) -> None:
@@ -167,10 +132,10 @@ def _require_payload(system, what: str) -> None:
 def payload_twist(system, state: State, *, prescribed_motion=None) -> np.ndarray:
     """Payload twist (6,) ``[ω; v_com]``, world frame, from arm 0's end-effector."""
     _require_payload(system, "payload_twist")
-    f = _frames(system, state)
-    V = _ee_twists(system, state, f, _prescribed(system, prescribed_motion))
-    R_o, p_o = _pay.payload_pose(system.model.arms, f.ee_R, f.ee_p)
-    return _pay.payload_twist(V[0], f.ee_p[0], p_o)
+    check_state(system, state)
+    m = system.model
+    return _obs.momentum_state(m.bodies, m.arms, m.system, state.vector,
+                               _prescribed(system, prescribed_motion))[2]
 
 
 def _momentum_matrix(system, f: _Frames):
@@ -194,31 +159,17 @@ def momentum(system, state: State, *, prescribed_motion=None) -> np.ndarray:
 
     Base, links and payload (moving with arm 0). Units N·m·s and N·s.
     """
-    f = _frames(system, state)
-    A, mc, hc, Ic = _momentum_matrix(system, f)
-    nu = np.concatenate([state.base_twist, state.qd])
-    P = A @ nu
-    xi = _prescribed(system, prescribed_motion)
-    if xi.shape[0]:
-        P += _mom.prescribed_momentum(system.model.bodies, f.Rw, f.pw, mc, hc, Ic, xi)
-    return P
+    check_state(system, state)
+    m = system.model
+    return _obs.momentum_state(m.bodies, m.arms, m.system, state.vector,
+                               _prescribed(system, prescribed_motion))[0]
 
 
 def kinetic_energy(system, state: State) -> float:
     """Kinetic energy (J) of base, links and payload (moving with arm 0)."""
-    f = _frames(system, state)
+    check_state(system, state)
     m = system.model
-    v = _velocities(system, state, f, _NO_XI)
-    Vo = np.zeros(6)
-    Io = np.eye(3)
-    if m.has_payload:
-        V = np.empty((m.n_arms, 6))
-        _kin.ee_twists_into(m.arms, f.Rw, v, V)
-        R_o, p_o = _pay.payload_pose(m.arms, f.ee_R, f.ee_p)
-        Vo = _pay.payload_twist(V[0], f.ee_p[0], p_o)
-        Io = _pay.payload_world_inertia(m.system, R_o)
-    return float(_mom.kinetic_energy(m.bodies, m.system, np.ascontiguousarray(state.base_twist),
-                                     v, Vo, Io))
+    return float(_obs.momentum_state(m.bodies, m.arms, m.system, state.vector, _NO_XI)[1])
 
 
 def base_twist_from_momentum(system, state: State, momentum=None, *,

@@ -1,0 +1,202 @@
+"""State-vector entry points for the kinematic quantities of the public API (Eq. 1–5).
+
+Each takes the model arrays and a state vector ``x = [p_b, quat_b, V_b, q, q̇]`` (13 + 2n,)
+and returns its quantity in one compiled call. Momentum and kinetic energy are summed in
+the base-centred coordinates ``C`` (:mod:`coopdyn.algorithms.cframe`), ``P_O = Σ I_i v_i``,
+then moved to the world origin, ``L_W = L_O + p_b × p``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coopdyn._jit import jit
+from coopdyn.algorithms.cframe import (
+    base_motion_to_c, c_frame_into, dot6, ee_twists_c_into,
+)
+from coopdyn.algorithms.kinematics import (
+    base_rotation, body_velocities_into, ee_jacobians_into, frames_into,
+)
+from coopdyn.algorithms.payload import (
+    closure_errors_into, payload_pose, payload_twist, payload_world_inertia,
+)
+from coopdyn.spatial.inertia import rigid_inertia_apply_into
+
+
+@jit
+def frames_state(bodies, arms, x):
+    """``(Rb, pb, E, r, Rw, pw, ee_R, ee_p)``: every frame of the state vector ``x``."""
+    n = bodies.shape[0]
+    m = arms.shape[0]
+    Rb = base_rotation(x[3:7])
+    pb = x[0:3].copy()
+    E = np.empty((n, 3, 3))
+    r = np.empty((n, 3))
+    Rw = np.empty((n, 3, 3))
+    pw = np.empty((n, 3))
+    ee_R = np.empty((m, 3, 3))
+    ee_p = np.empty((m, 3))
+    frames_into(bodies, arms, x[13:13 + n], Rb, pb, E, r, Rw, pw, ee_R, ee_p)
+    return Rb, pb, E, r, Rw, pw, ee_R, ee_p
+
+
+@jit
+def _pose_into(R, p, T):
+    for a in range(3):
+        for b in range(3):
+            T[a, b] = R[a, b]
+        T[a, 3] = p[a]
+        T[3, a] = 0.0
+    T[3, 3] = 1.0
+
+
+@jit
+def poses_state(bodies, arms, system, x):
+    """``(base (4,4), links (n,4,4), ees (m,4,4), payload (4,4), closure (m,6))``, world frame.
+
+    Link poses are in the front end's link frames (``T_link = T_body · link_Rᵀ``); without a
+    payload the payload pose is the identity and the closure errors are zero.
+    """
+    n = bodies.shape[0]
+    m = arms.shape[0]
+    Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
+    base = np.empty((4, 4))
+    _pose_into(Rb, pb, base)
+    links = np.empty((n, 4, 4))
+    R = np.empty((3, 3))
+    for i in range(n):
+        L = bodies[i].link_R
+        for a in range(3):
+            for b in range(3):
+                R[a, b] = Rw[i, a, 0] * L[b, 0] + Rw[i, a, 1] * L[b, 1] + Rw[i, a, 2] * L[b, 2]
+        _pose_into(R, pw[i], links[i])
+    ees = np.empty((m, 4, 4))
+    for j in range(m):
+        _pose_into(ee_R[j], ee_p[j], ees[j])
+    payload = np.eye(4)
+    closure = np.zeros((m, 6))
+    if system[0].has_payload:
+        R_o, p_o = payload_pose(arms, ee_R, ee_p)
+        _pose_into(R_o, p_o, payload)
+        closure_errors_into(arms, ee_R, ee_p, R_o, p_o, closure)
+    return base, links, ees, payload, closure
+
+
+@jit
+def _xi_to_c(Rw, pw, pb, xi, i, out):
+    """``out += ξ_i`` (kernel body frame) expressed in ``C`` at the body's origin."""
+    w = np.empty(3)
+    for k in range(3):
+        w[k] = Rw[i, k, 0] * xi[i, 0] + Rw[i, k, 1] * xi[i, 1] + Rw[i, k, 2] * xi[i, 2]
+        out[k] += w[k]
+    d0, d1, d2 = pw[i, 0] - pb[0], pw[i, 1] - pb[1], pw[i, 2] - pb[2]
+    for k in range(3):
+        out[3 + k] += Rw[i, k, 0] * xi[i, 3] + Rw[i, k, 1] * xi[i, 4] + Rw[i, k, 2] * xi[i, 5]
+    out[3] += d1 * w[2] - d2 * w[1]
+    out[4] += d2 * w[0] - d0 * w[2]
+    out[5] += d0 * w[1] - d1 * w[0]
+
+
+@jit
+def c_state(bodies, arms, system, x, xi):
+    """Velocities and inertias in ``C``: ``(Rb, pb, Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v)``.
+
+    ``xi`` (n, 6) kernel-body-frame joint motion outside ``Φ q̇`` (Eq. 1), or (0, 6).
+    """
+    n = bodies.shape[0]
+    Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
+    S = np.empty((n, 6))
+    mass = np.empty(n + 1)
+    h = np.empty((n + 1, 3))
+    Ib = np.empty((n + 1, 3, 3))
+    c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib)
+    v0 = base_motion_to_c(Rb, x[7:13])
+    v = np.empty((n, 6))
+    qd = x[13 + n:13 + 2 * n]
+    for i in range(n):
+        p = bodies[i].parent
+        for k in range(6):
+            v[i, k] = (v0[k] if p < 0 else v[p, k]) + S[i, k] * qd[i]
+        if xi.shape[0] > 0:
+            _xi_to_c(Rw, pw, pb, xi, i, v[i])
+    return Rb, pb, Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v
+
+
+@jit
+def ee_twists_state(bodies, arms, system, x, xi):
+    """End-effector twists (Eq. 3) ``[ω; v_e]`` (m, 6), world frame."""
+    Rb, pb, Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = c_state(bodies, arms, system, x, xi)
+    ee_V = np.empty((arms.shape[0], 6))
+    ee_twists_c_into(arms, ee_p, pb, v, ee_V)
+    return ee_V
+
+
+@jit
+def link_velocities_state(bodies, x, xi, E, r):
+    """Link velocities (Eq. 1) (n, 6) ``[ω; v_o]`` in the front end's link frames."""
+    n = bodies.shape[0]
+    v = np.empty((n, 6))
+    body_velocities_into(bodies, E, r, x[7:13].copy(), x[13 + n:13 + 2 * n], xi, v)
+    out = np.empty((n, 6))
+    for i in range(n):
+        L = bodies[i].link_R
+        for k in range(3):
+            out[i, k] = L[k, 0] * v[i, 0] + L[k, 1] * v[i, 1] + L[k, 2] * v[i, 2]
+            out[i, 3 + k] = L[k, 0] * v[i, 3] + L[k, 1] * v[i, 4] + L[k, 2] * v[i, 5]
+    return out
+
+
+@jit
+def ee_jacobians_state(bodies, arms, x):
+    """``(Jb (6m, 6), Jq (6m, n))`` of Eq. 3–4 at the state vector ``x``, world frame."""
+    n = bodies.shape[0]
+    m = arms.shape[0]
+    Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
+    Jb = np.empty((6 * m, 6))
+    Jq = np.empty((6 * m, n))
+    ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq)
+    return Jb, Jq
+
+
+@jit
+def momentum_state(bodies, arms, system, x, xi):
+    """Total momentum (6,) ``[L; p]``, world frame about the world origin (Eq. 5), payload on arm 0.
+
+    Also returns the kinetic energy (J) and the payload twist (6,) ``[ω; v_com]``.
+    """
+    n = bodies.shape[0]
+    s = system[0]
+    Rb, pb, Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = c_state(bodies, arms, system, x, xi)
+    P = np.zeros(6)
+    f = np.empty(6)
+    T = 0.0
+    for i in range(n + 1):
+        if i == n and s.fixed_base:
+            break
+        vi = v0 if i == n else v[i]
+        rigid_inertia_apply_into(mass[i], h[i], Ib[i], vi, f)
+        T += 0.5 * dot6(vi, f)
+        for k in range(6):
+            P[k] += f[k]
+    Vo = np.zeros(6)
+    if s.has_payload:
+        ee_V = np.empty((arms.shape[0], 6))
+        ee_twists_c_into(arms, ee_p, pb, v, ee_V)
+        R_o, p_o = payload_pose(arms, ee_R, ee_p)
+        Vo = payload_twist(ee_V[0], ee_p[0], p_o)
+        I_o = payload_world_inertia(system, R_o)
+        mo = s.payload_mass
+        d0, d1, d2 = p_o[0] - pb[0], p_o[1] - pb[1], p_o[2] - pb[2]
+        lin = (mo * Vo[3], mo * Vo[4], mo * Vo[5])
+        for k in range(3):
+            Iw = I_o[k, 0] * Vo[0] + I_o[k, 1] * Vo[1] + I_o[k, 2] * Vo[2]
+            P[k] += Iw
+            P[3 + k] += lin[k]
+            T += 0.5 * (Vo[k] * Iw + Vo[3 + k] * lin[k])
+        P[0] += d1 * lin[2] - d2 * lin[1]
+        P[1] += d2 * lin[0] - d0 * lin[2]
+        P[2] += d0 * lin[1] - d1 * lin[0]
+    P[0] += pb[1] * P[5] - pb[2] * P[4]                       # about the world origin
+    P[1] += pb[2] * P[3] - pb[0] * P[5]
+    P[2] += pb[0] * P[4] - pb[1] * P[3]
+    return P, T, Vo
