@@ -23,7 +23,7 @@ $(VENV)/.installed-bench: $(VENV)/.installed-test
 	touch $@
 
 demo: $(VENV)/.installed
-	$(BIN)/coopdyn
+	$(BIN)/coopdyn run --out results/demo
 
 test: $(VENV)/.installed-test
 	$(BIN)/python -m pytest -q -n 2

@@ -1,4 +1,17 @@
-"""The ``coopdyn`` command line."""
+"""The ``coopdyn`` command line: ``run`` a scenario, ``check`` a file, ``info``.
+
+One concern per module:
+
+- :mod:`~coopdyn.cli.app`: the Typer commands, error lines and exit codes;
+- :mod:`~coopdyn.cli.schema`: the scenario file schema (pydantic) and its error messages;
+- :mod:`~coopdyn.cli.scenario`: a scenario file → system, closed initial state, settings;
+- :mod:`~coopdyn.cli.controllers`: the controller block and the payload path → objects;
+- :mod:`~coopdyn.cli.run`: running a scenario and writing its results folder;
+- :mod:`~coopdyn.cli.summary`: the summary table and ``summary.json``;
+- :mod:`~coopdyn.cli.check`: the report of ``coopdyn check``.
+
+The schema of scenario files is documented in docs/scenarios.md.
+"""
 
 from coopdyn.cli.app import main
 

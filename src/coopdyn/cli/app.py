@@ -1,58 +1,217 @@
-"""The ``coopdyn`` command line: a kinematics and momentum summary of a system.
+"""The ``coopdyn`` command line: ``run``, ``check`` and ``info`` (Typer, Rich).
 
-The full command line (``run``, ``check``, ``info``) is built on this module.
+Exit codes:
+
+- 0: success;
+- 1: an internal error (a bug: please report it with the ``--debug`` traceback);
+- 2: bad input: a model or scenario file (or an option) that is wrong, one line
+  ``file: field: problem``; ``check`` also when the grasps do not close;
+- 3: the run faulted (status ``nan``, ``closure`` or ``singular``): the diagnostic is
+  printed and the results of the part computed are written;
+- 130: interrupted (Ctrl-C): the results computed so far are written.
 """
 
 from __future__ import annotations
 
 import sys
+import traceback
+from contextlib import contextmanager, nullcontext
+from pathlib import Path
+from typing import Annotated, Iterator, Optional
 
-import numpy as np
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
+from rich.table import Table
 
-import coopdyn as cd
+EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+app = typer.Typer(name="coopdyn", add_completion=False, no_args_is_help=True,
+                  pretty_exceptions_enable=False, rich_markup_mode=None,
+                  context_settings={"help_option_names": ["-h", "--help"]},
+                  help="Co-operating arms on a floating base holding one payload: simulate "
+                       "scenarios, check model files.",
+                  epilog="Exit codes: 0 ok, 1 internal error, 2 bad input, 3 the run "
+                         "faulted, 130 interrupted.")
+
+DebugOption = Annotated[bool, typer.Option("--debug", help="Show the full traceback of an error.")]
+_state = {"debug": False}
 
 
-def summary(system: cd.System, state: cd.State) -> str:
-    """A plain-text kinematics and momentum summary of ``system`` at ``state``."""
-    kin = cd.forward_kinematics(system, state)
-    rows = [f"{system!r}",
-            f"  total mass {system.total_mass:.1f} kg; joints per arm "
-            + ", ".join(f"{a}: {system.joint_slice(a).stop - system.joint_slice(a).start}"
-                        for a in system.arm_names)]
-    for j, name in enumerate(system.arm_names):
-        p = kin.ee_poses[j, :3, 3]
-        rows.append(f"  EE {name:>8}: position [{p[0]:+.4f}, {p[1]:+.4f}, {p[2]:+.4f}] m,"
-                    f" closure error {np.abs(kin.closure_error[j]).max():.2e}")
-    if kin.payload_pose is not None:
-        p = kin.payload_pose[:3, 3]
-        rows.append(f"  payload COM: [{p[0]:+.4f}, {p[1]:+.4f}, {p[2]:+.4f}] m")
-    P = cd.momentum(system, state)
-    rows.append(f"  momentum [L; p]: {np.array2string(P, precision=4, suppress_small=True)}")
-    rows.append(f"  kinetic energy {cd.kinetic_energy(system, state):.6g} J")
-    if not system.fixed_base:
-        Jstar = cd.generalized_jacobian(system, state)
-        sv = np.linalg.svd(Jstar, compute_uv=False)
-        rows.append(f"  generalized Jacobian {Jstar.shape}: singular values "
-                    f"{sv.max():.4g} … {sv.min():.4g}")
-    return "\n".join(rows)
+def stdout() -> Console:
+    return Console(highlight=False)
+
+
+def stderr() -> Console:
+    return Console(stderr=True, highlight=False)
+
+
+@contextmanager
+def guarded(debug: bool) -> Iterator[None]:
+    """Turn every error into one line on stderr and an exit code (``--debug``: traceback too)."""
+    from coopdyn.model.errors import ModelError
+
+    try:
+        yield
+    except (typer.Exit, typer.Abort):
+        raise
+    except ModelError as err:
+        _fail(err.line(), EXIT_INPUT, debug, more=err.more)
+    except OSError as err:
+        where = f"{err.filename}: " if err.filename else ""
+        _fail(f"{where}{err.strerror or err}", EXIT_INPUT, debug)
+    except KeyboardInterrupt:
+        _fail("interrupted; the files written so far are complete", EXIT_INTERRUPTED, debug)
+    except SystemError as err:   # Ctrl-C inside a compiled kernel surfaces as a SystemError
+        if not isinstance(err.__context__, KeyboardInterrupt):
+            _fail(f"internal error: SystemError: {err}", EXIT_INTERNAL, debug)
+        _fail("interrupted; the files written so far are complete", EXIT_INTERRUPTED, debug)
+    except Exception as err:  # noqa: BLE001 - the last resort: one line, no traceback
+        _fail(f"internal error: {type(err).__name__}: {err}", EXIT_INTERNAL, debug)
+
+
+def _fail(line: str, code: int, debug: bool, more=()) -> None:
+    err = stderr()
+    debug = debug or _state["debug"]
+    if debug:
+        traceback.print_exc()
+        for extra in more:
+            err.print(f"  also: {extra.line()}", markup=False)
+    hint = " (--debug shows the traceback)" if code == EXIT_INTERNAL and not debug else ""
+    err.print(f"error: {' '.join(line.split())}{hint}", markup=False, style="bold red",
+              soft_wrap=True)
+    raise typer.Exit(code)
+
+
+def _version(value: bool) -> None:
+    if value:
+        from coopdyn import __version__
+        print(f"coopdyn {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(debug: DebugOption = False,
+          version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                                help="Print the version and exit.")] = False):
+    _state["debug"] = debug
+
+
+# -- run ---------------------------------------------------------------------------------
+@contextmanager
+def _progress_bar(duration: float, enabled: bool):
+    """A Rich progress bar over simulated time; yields the ``progress(fraction)`` callback."""
+    columns = [TextColumn("simulating"), BarColumn(), TaskProgressColumn(),
+               TextColumn("t = {task.completed:.2f} / {task.total:g} s"), TimeElapsedColumn()]
+    with Progress(*columns, console=stderr(), transient=True, disable=not enabled) as bar:
+        task = bar.add_task("run", total=duration)
+        yield lambda fraction: bar.update(task, completed=fraction * duration)
+
+
+@app.command()
+def run(scenario: Annotated[Optional[str], typer.Argument(
+            help="Scenario file, or the name of an embedded scenario (coopdyn info lists "
+                 "them). Default: the dual-arm free-floating servicer transfer.",
+            show_default=False)] = None,
+        out: Annotated[Optional[Path], typer.Option(
+            "--out", "-o", help="Results folder [default: ./results/<scenario name>/].",
+            show_default=False)] = None,
+        duration: Annotated[Optional[float], typer.Option(
+            help="Override simulation.duration (s); a whole number of steps dt.",
+            show_default=False)] = None,
+        progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+        debug: DebugOption = False) -> None:
+    """Simulate a scenario, print its summary and write its results folder."""
+    with guarded(debug):
+        from coopdyn.cli.run import simulate_scenario, write_results
+        from coopdyn.cli.scenario import load_scenario
+        from coopdyn.cli.summary import status_line, table
+
+        s = load_scenario(scenario, duration=duration)
+        folder = out if out is not None else Path("results") / s.name
+        err = stderr()
+        err.print(f"{s.title}: {s.system!r}, {s.base_mode}, {s.duration:g} s", markup=False)
+        live = progress and err.is_terminal
+        with _progress_bar(s.duration, live) as report:
+            traj = simulate_scenario(s, report)
+        with err.status(f"writing {folder}/") if live else nullcontext():
+            result = write_results(s, traj, folder)
+        console = stdout()
+        console.print(table(result.summary))
+        console.print(status_line(result.summary), markup=False, soft_wrap=True)
+        console.print(f"results: {folder}/ ({', '.join(p.name for p in result.files)})",
+                      markup=False, soft_wrap=True)
+        _end_of_run(result.trajectory)
+
+
+def _end_of_run(traj) -> None:
+    if traj.status == "interrupted":
+        stderr().print(f"interrupted: {traj.message}; the results so far are written",
+                       style="bold yellow", markup=False)
+        raise typer.Exit(EXIT_INTERRUPTED)
+    if not traj.ok:
+        stderr().print(f"fault ({traj.status}): {traj.message}", style="bold red", markup=False)
+        raise typer.Exit(EXIT_FAULT)
+
+
+# -- check -------------------------------------------------------------------------------
+@app.command()
+def check(file: Annotated[Path, typer.Argument(help="A model or scenario file (YAML or JSON).",
+                                               show_default=False)],
+          debug: DebugOption = False) -> None:
+    """Validate a model or scenario file and summarise it (exit 2 on any problem)."""
+    with guarded(debug):
+        from coopdyn.cli.check import check_file, render
+
+        report = check_file(file)
+        stdout().print(render(report))
+        if report.problem is not None:
+            raise report.problem
+        stdout().print(f"ok: {file} is a valid {report.kind}", style="bold green", markup=False)
+
+
+# -- info --------------------------------------------------------------------------------
+@app.command()
+def info(debug: DebugOption = False) -> None:
+    """Print the version, the shipped example models and scenarios, and where they are."""
+    with guarded(debug):
+        import coopdyn as cd
+        from coopdyn import scenarios
+
+        console = stdout()
+        console.print(f"coopdyn {cd.__version__} (Python {sys.version.split()[0]}) at "
+                      f"{Path(cd.__file__).parent}", markup=False, soft_wrap=True)
+        _listing(console, "example models", cd.examples.directory(), cd.examples.names())
+        _listing(console, "example scenarios", scenarios.directory(), scenarios.names(),
+                 default=scenarios.DEFAULT)
+        console.print("run one: coopdyn run <scenario name or file>; check a file: coopdyn "
+                      "check <file>; the scenario schema: docs/scenarios.md", markup=False,
+                      soft_wrap=True)
+
+
+def _listing(console: Console, what: str, folder: Path, names, default: str | None = None):
+    """The files of ``folder`` by name, each with its title (or model name)."""
+    from coopdyn.model.schema import read_document
+
+    console.print(f"{what} in {folder}/", markup=False, soft_wrap=True, style="bold")
+    t = Table(show_header=False, box=None, padding=(0, 1, 0, 2))
+    t.add_column("name", no_wrap=True)
+    t.add_column("title", style="dim")
+    for name in names:
+        doc = read_document(folder / f"{name}.yaml")
+        t.add_row(name + (" (default)" if name == default else ""),
+                  str(doc.get("title") or doc.get("name") or ""))
+    console.print(t)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Print the summary of the default example (or of a model file given as argument)."""
-    argv = sys.argv[1:] if argv is None else argv
+    """Entry point of the ``coopdyn`` command: returns the exit code."""
     try:
-        system = cd.load_system(argv[0]) if argv else cd.examples.load()
-    except cd.ModelError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    state = cd.State.at_rest(system)
-    if system.has_payload:
-        state = cd.close_chain(system, state)
-    # a free-floating demo motion: the left arm's first joint turns, the base reacts
-    qd = np.zeros(system.n_joints)
-    qd[0] = 0.1
-    state = cd.project_velocity(system, state.replace(qd=qd))
-    if not system.fixed_base:
-        state = state.replace(base_twist=cd.base_twist_from_momentum(system, state))
-    print(summary(system, state))
-    return 0
+        app(args=argv, prog_name="coopdyn")
+    except SystemExit as exit_:
+        return exit_.code if isinstance(exit_.code, int) else (0 if exit_.code is None else 1)
+    return EXIT_OK
+
+
+__all__ = ["EXIT_FAULT", "EXIT_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_OK", "app",
+           "main"]

@@ -1,6 +1,8 @@
 """Atomic file writes: write a temporary file beside the target, then rename it into place.
 
 A reader never sees a half-written file, and an interrupted write leaves the old file.
+The file gets the permissions a plain ``open()`` would give a new file: ``0o666`` less the
+umask (``0o644`` under the usual umask ``022``), not ``mkstemp``'s private ``0o600``.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ def atomic_write(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, _new_file_mode())
         with os.fdopen(fd, mode, **kwargs) as f:
             yield f
             f.flush()
@@ -28,6 +31,13 @@ def atomic_write(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def _new_file_mode() -> int:
+    """``0o666`` less the process umask: the mode ``open()`` gives a new file."""
+    mask = os.umask(0o077)   # read the umask; a file created meanwhile is only more private
+    os.umask(mask)
+    return 0o666 & ~mask
 
 
 def atomic_write_text(path: str | Path, text: str) -> None:

@@ -58,12 +58,13 @@ def parse_description(data: Any, *, source: str | None = None, prefix: str = "")
     try:
         return _ADAPTER.validate_python(data)
     except ValidationError as err:
-        problems = [_model_error(e, source, prefix) for e in err.errors()]
+        problems = [model_error(e, source, prefix) for e in err.errors()]
         raise ModelError(problems[0].problem, field=problems[0].field, source=source,
                          more=tuple(problems[1:])) from None
 
 
-def _model_error(error: dict, source: str | None, prefix: str) -> ModelError:
+def model_error(error: dict, source: str | None, prefix: str = "") -> ModelError:
+    """One pydantic error dict as a :class:`ModelError` naming the file and the field path."""
     loc = tuple(p for p in error["loc"] if p not in _UNION_TAGS)
     inner = (error.get("ctx") or {}).get("error")
     if isinstance(inner, ModelError):

@@ -1,0 +1,247 @@
+"""Scenario file → the objects a run needs: system, closed initial state, controller, thrust.
+
+:func:`load_scenario` reads a YAML/JSON scenario (see docs/scenarios.md), validates it
+(:mod:`coopdyn.cli.schema`), loads its system, checks the scenario against it (arm names,
+joint counts, base mode, controller), closes the grasps from the first arm
+(:func:`coopdyn.close_chain`) and makes the rates consistent
+(:func:`coopdyn.project_velocity`). Every problem is a :class:`ModelError` naming the
+scenario file and the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+import coopdyn as cd
+from coopdyn import scenarios
+from coopdyn.cli import schema
+from coopdyn.cli.controllers import build_controller
+from coopdyn.cli.joints import arm_values
+from coopdyn.model.errors import ModelError
+from coopdyn.model.schema import parse_description, read_document, resolve_paths
+from coopdyn.spatial import rotation_to_quat, rpy_to_rotation
+
+MODEL_SUFFIXES = (".yaml", ".yml", ".json")
+
+
+@dataclass(frozen=True, eq=False)
+class Closure:
+    """How the initial grasps closed: largest error (rad or m) before and after."""
+
+    before: float
+    after: float
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario, ready for :func:`coopdyn.simulate`.
+
+    system : the system (with a fixed base if the scenario's mode is ``fixed``).
+    state : the initial state, closed and with consistent rates.
+    base_mode : ``"free-floating"``, ``"free-flying"`` or ``"fixed"``.
+    controller : ``(t, state) -> (tau, base_wrench)`` or None.
+    base_wrench : the tabulated thrust (:class:`coopdyn.WrenchProfile`) or None.
+    settings : keyword arguments of :func:`coopdyn.simulate` (duration, dt, method, ...).
+    """
+
+    name: str
+    title: str
+    source: str
+    spec: schema.ScenarioFile
+    system: cd.System
+    state: cd.State
+    base_mode: str
+    controller: Callable | None
+    base_wrench: cd.WrenchProfile | None
+    closure: Closure
+    settings: dict[str, Any]
+
+    @property
+    def duration(self) -> float:
+        return self.settings["duration"]
+
+
+# -- finding the file ---------------------------------------------------------------------
+def scenario_path(ref: str | Path | None) -> Path:
+    """The file of a scenario: a path, an embedded scenario's name, or None for the default."""
+    if ref is None:
+        return scenarios.path(scenarios.DEFAULT)
+    path = Path(ref).expanduser()
+    if path.is_file():
+        return path
+    if path.suffix == "" and str(ref) in scenarios.names():
+        return scenarios.path(str(ref))
+    raise ModelError(f"no such scenario file or embedded scenario (embedded: "
+                     f"{', '.join(scenarios.names())})", source=str(ref))
+
+
+_SCENARIO_KEYS = {"system", "initial", "controller", "simulation", "outputs"}
+
+
+def is_scenario(document: dict) -> bool:
+    """A scenario names its ``system`` (and has blocks no model file has); a model file has
+    ``base`` and ``arms`` instead."""
+    return bool(_SCENARIO_KEYS & set(document))
+
+
+def load_scenario(ref: str | Path | None = None, *, duration: float | None = None) -> Scenario:
+    """Read, validate and build a scenario; ``duration`` (s) overrides ``simulation.duration``."""
+    path = scenario_path(ref)
+    return build_scenario(read_document(path), path, duration=duration)
+
+
+def build_scenario(document: dict, path: Path, *, duration: float | None = None) -> Scenario:
+    """Build a scenario from its parsed ``document`` (read from ``path``)."""
+    source = str(path)
+    if not is_scenario(document) and {"base", "arms"} <= set(document):
+        raise ModelError("is a model file, not a scenario: name it in a scenario's system: "
+                         "field (coopdyn check validates it)", source=source)
+    spec = schema.parse_scenario(document, source=source)
+    if duration is not None:
+        spec = _override_duration(spec, duration, source)
+    try:
+        return _build(spec, path)
+    except ModelError as err:
+        raise err.located(source=err.source or source) from None
+
+
+def _override_duration(spec, duration: float, source: str):
+    if not (np.isfinite(duration) and duration > 0):
+        raise ModelError(f"must be a positive number of seconds, got {duration:g}",
+                         field="--duration", source=source)
+    schema.whole_steps(duration, spec.simulation.dt, "--duration")
+    simulation = spec.simulation.model_copy(update={"duration": float(duration)})
+    return spec.model_copy(update={"simulation": simulation})
+
+
+def _build(spec: schema.ScenarioFile, path: Path) -> Scenario:
+    system = load_system_field(spec.system, path)
+    mode = _base_mode(spec.base.mode, system)
+    if mode == "fixed" and not system.fixed_base:
+        system = _held_base(system)
+    state, closure = initial_state(spec.initial, system)
+    controller = build_controller(spec.controller, spec.base, system, state, mode)
+    wrench = _wrench_profile(spec.base.wrench)
+    return Scenario(name=spec.name or path.stem, title=spec.title or spec.name or path.stem,
+                    source=str(path), spec=spec, system=system, state=state, base_mode=mode,
+                    controller=controller, base_wrench=wrench, closure=closure,
+                    settings=_settings(spec))
+
+
+# -- the system ---------------------------------------------------------------------------
+def load_system_field(value: str | dict, scenario_file: Path) -> cd.System:
+    """The scenario's ``system``: a model file (relative to the scenario file), an
+    example name (:func:`coopdyn.examples.names`), or an inline model mapping."""
+    if isinstance(value, dict):
+        source = str(scenario_file)
+        data = resolve_paths(value, scenario_file.parent)
+        description = parse_description(data, source=source, prefix="system")
+        try:
+            return cd.System(description, source=source)
+        except ModelError as err:
+            raise err.located(source=source, prefix="system") from None
+    if Path(value).suffix.lower() in MODEL_SUFFIXES:
+        model = (scenario_file.parent / Path(value).expanduser()).resolve()
+        if not model.is_file():
+            raise ModelError(f"no such model file: {model}", field="system")
+        return cd.load_system(model)
+    if value not in cd.examples.names():
+        raise ModelError(f"no example system {value!r} (examples: "
+                         f"{', '.join(cd.examples.names())}; a model file must end in "
+                         f".yaml, .yml or .json)", field="system")
+    return cd.examples.load(value)
+
+
+def _base_mode(mode: str | None, system: cd.System) -> str:
+    if system.fixed_base:
+        if mode not in (None, "fixed"):
+            raise ModelError(f"{system.name!r} has a fixed base: the mode can only be fixed, "
+                             f"not {mode}", field="base.mode")
+        return "fixed"
+    return mode or "free-floating"
+
+
+def _held_base(system: cd.System) -> cd.System:
+    """The same system with its base held fixed (a floating model run in mode ``fixed``)."""
+    base = dataclasses.replace(system.description.base, fixed=True)
+    return system.replace(base=base, name=f"{system.name} (base held fixed)")
+
+
+# -- the initial state --------------------------------------------------------------------
+def _base_pose(base: schema.InitialBase) -> tuple[np.ndarray, np.ndarray]:
+    if base.quaternion is not None:
+        quat = np.array(base.quaternion) / np.linalg.norm(base.quaternion)
+    else:
+        quat = rotation_to_quat(rpy_to_rotation(np.array(base.rpy or (0.0, 0.0, 0.0))))
+    return np.array(base.position, float), quat
+
+
+def initial_state(initial: schema.Initial, system: cd.System) -> tuple[cd.State, Closure]:
+    """The closed initial state with consistent rates, and how the closure went."""
+    q = system.model.home if initial.joints == "home" else \
+        arm_values(system, initial.joints, system.model.home, "initial.joints")
+    qd = arm_values(system, initial.joint_rates or {}, np.zeros(system.n_joints),
+                    "initial.joint_rates")
+    if system.fixed_base and (any(initial.base.twist) or initial.momentum is not None):
+        field = "initial.momentum" if initial.momentum is not None else "initial.base.twist"
+        raise ModelError("a fixed base does not move: leave it out", field=field)
+    position, quat = _base_pose(initial.base)
+    state = cd.State(base_position=position, base_quaternion=quat,
+                     base_twist=np.array(initial.base.twist, float), q=q, qd=qd)
+    state, closure = close_grasps(system, state, "initial.joints")
+    if initial.momentum is not None:
+        twist = cd.base_twist_from_momentum(system, state, np.array(initial.momentum, float))
+        state = state.replace(base_twist=twist)
+    return cd.project_velocity(system, state), closure
+
+
+def close_grasps(system: cd.System, state: cd.State, field: str) -> tuple[cd.State, Closure]:
+    """Close the grasps from the first arm (:func:`coopdyn.close_chain`); a
+    :class:`ModelError` on ``field`` when they cannot close."""
+    before = closure_error(system, state)
+    try:
+        state = cd.close_chain(system, state)
+    except cd.ClosureError as err:
+        raise ModelError(f"the grasps do not close from this configuration ({_reason(err)})",
+                         field=field) from None
+    return state, Closure(before=before, after=closure_error(system, state))
+
+
+def closure_error(system: cd.System, state: cd.State) -> float:
+    """Largest grasp closure error over arms and components (rad or m)."""
+    return float(np.abs(cd.forward_kinematics(system, state).closure_error).max(initial=0.0))
+
+
+def _reason(err: Exception) -> str:
+    found = re.search(r"\((largest closure error[^)]*)\)", str(err))
+    return found.group(1) if found else str(err)
+
+
+# -- thrust and run settings ---------------------------------------------------------------
+def _wrench_profile(table: schema.WrenchTable | None) -> cd.WrenchProfile | None:
+    if table is None:
+        return None
+    return cd.WrenchProfile(times=table.times, values=table.values,
+                            interpolation=table.interpolation)
+
+
+def _settings(spec: schema.ScenarioFile) -> dict[str, Any]:
+    """Keyword arguments of :func:`coopdyn.simulate`."""
+    sim, out = spec.simulation, spec.outputs
+    every = 1 if out.sample_period is None else schema.whole_steps(out.sample_period, sim.dt,
+                                                                  "outputs.sample_period")
+    return dict(duration=sim.duration, dt=sim.dt, method=sim.integrator,
+                control_period=sim.control_period, projection=sim.projection,
+                baumgarte=True if sim.baumgarte else None, save_every=every,
+                rtol=sim.rtol, atol=sim.atol)
+
+
+__all__ = ["Closure", "Scenario", "build_scenario", "close_grasps",
+           "closure_error", "initial_state", "is_scenario", "load_scenario",
+           "load_system_field", "scenario_path"]
