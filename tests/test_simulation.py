@@ -288,3 +288,24 @@ def test_pose_path_minimum_jerk_on_so3():
                    scale=1.0 + np.abs(V).max())
         Vm, Vp = path.sample(t - h)[1], path.sample(t + h)[1]
         assert_rel(A, (Vp - Vm) / (2 * h), rtol=1e-5, scale=1.0 + np.abs(A).max())
+
+
+def test_a_real_sigint_during_compiled_steps_keeps_the_trajectory(tmp_path):
+    """Ctrl-C arriving while a kernel runs (no Python controller) still returns the run so far."""
+    import subprocess
+    import sys
+    import textwrap
+    script = tmp_path / "run.py"
+    script.write_text(textwrap.dedent("""
+        import os, signal, threading
+        import coopdyn as cd
+        system = cd.examples.load()
+        state = cd.close_chain(system, cd.State.at_rest(system))
+        cd.simulate(system, state, duration=0.05, dt=1e-3)          # compile first
+        threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+        tr = cd.simulate(system, state, duration=600.0, dt=1e-3)
+        print(tr.status, len(tr) > 10, tr.t[-1] < 600.0)
+    """))
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["interrupted", "True", "True"]

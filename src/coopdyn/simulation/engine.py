@@ -147,7 +147,10 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
     try:
         x = _loop(system, run, x0, dt, n_steps, every, controller, profile, opts, progress,
                   method, rtol, atol)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SystemError) as err:
+        # Ctrl-C that lands while a kernel runs surfaces as a SystemError caused by it
+        if not isinstance(err, KeyboardInterrupt) and not _interrupted(err):
+            raise
         run.interrupted = True
         x = run.X[run.rows - 1] if run.rows else x0
     if run.status == _int.OK and not run.interrupted:
@@ -158,6 +161,15 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
                 controller=type(controller).__name__ if controller is not None else None,
                 wall_time=time.perf_counter() - wall)
     return _trajectory(system, run, dt, save_every, controller, meta)
+
+
+def _interrupted(err: BaseException) -> bool:
+    """True when ``err`` is, or was caused by, a KeyboardInterrupt."""
+    while err is not None:
+        if isinstance(err, KeyboardInterrupt):
+            return True
+        err = err.__cause__ or err.__context__
+    return False
 
 
 def _whole_steps(span, dt, name) -> int:
