@@ -186,11 +186,13 @@ def test_forward_dynamics_batch_matches_single_calls():
         [x.base_twist for x in states], [x.q for x in states], [x.qd for x in states], tau, fb)
     assert len(batch) == 4 and batch.qdd.shape == (4, s.n_joints)
     assert batch.ee_wrenches.shape == (4, s.n_arms, 6) and batch.regular.all()
+    # the same kernel, so equal up to the rounding that LLVM's contraction and reassociation
+    # may change when it inlines the kernel into the parallel loop
     for k, x in enumerate(states):
         one = cd.forward_dynamics(s, x, tau[k], base_wrench=fb[k])
-        np.testing.assert_array_equal(batch.qdd[k], one.qdd)
-        np.testing.assert_array_equal(batch.base_acc[k], one.base_acc)
-        np.testing.assert_array_equal(batch.ee_wrenches[k], one.ee_wrenches)
+        assert_rel(batch.qdd[k], one.qdd, rtol=1e-13, what="qdd")
+        assert_rel(batch.base_acc[k], one.base_acc, rtol=1e-13, what="base_acc")
+        assert_rel(batch.ee_wrenches[k], one.ee_wrenches, rtol=1e-13, what="ee_wrenches")
     tau[2, 0] = np.nan
     with pytest.raises(ValueError, match="rows \\[2\\]"):
         cd.forward_dynamics_batch(s, [x.base_position for x in states],

@@ -24,7 +24,7 @@ from coopdyn.algorithms import crba as _crba
 from coopdyn.algorithms import distribution as _dist
 from coopdyn.algorithms import inverse as _id
 from coopdyn.algorithms import rnea as _rnea
-from coopdyn.algorithms.kinematics import body_velocities_into, forward_kinematics as _fk
+from coopdyn.algorithms.kinematics import forward_kinematics as _fk
 from coopdyn.algorithms.payload import grasp_map_into, grasp_offsets_into, payload_pose
 from coopdyn.state import State, check_state, check_vector
 
@@ -134,14 +134,15 @@ class InverseDynamics(_Packed):
 
 
 def _base(state: State):
-    return state.base_rotation, np.ascontiguousarray(state.base_position), \
-        np.ascontiguousarray(state.base_twist)
+    """``(R_b, p_b, V_b)`` for the kernels (writeable views of the state's buffer)."""
+    pb, quat, Vb, q, qd = state.arrays
+    return state.base_rotation, pb, Vb
 
 
 def _ee(system, ee_wrenches) -> np.ndarray:
     if ee_wrenches is None:
         return _NONE6
-    f = np.ascontiguousarray(ee_wrenches, dtype=np.float64)
+    f = np.array(ee_wrenches, dtype=np.float64, order="C")          # writeable for the kernels
     if f.shape != (system.n_arms, 6):
         raise ValueError(f"ee_wrenches must have shape ({system.n_arms}, 6), got {f.shape}")
     if not np.all(np.isfinite(f)):
@@ -149,8 +150,7 @@ def _ee(system, ee_wrenches) -> np.ndarray:
     return f
 
 
-_ZERO6 = np.zeros(6)
-_ZERO6.flags.writeable = False
+_ZERO6 = np.zeros(6)                     # never written: kernels take it as input only
 _NO_EXTRA = np.zeros(0)
 
 
@@ -175,11 +175,11 @@ def forward_dynamics(system, state: State, tau, base_wrench=None, *,
     extra = _NO_EXTRA
     if baumgarte is not None and m.has_payload:
         from coopdyn.algorithms.baumgarte import baumgarte_rhs  # compiled only when asked for
-        extra = baumgarte_rhs(m.bodies, m.arms, m.system, state.vector, float(baumgarte[0]),
+        extra = baumgarte_rhs(m.bodies, m.arms, m.system, state._buffer, float(baumgarte[0]),
                               float(baumgarte[1]))
     n_arms = m.n_arms
     out = np.empty(m.n_joints + 12 + 6 * n_arms + 1)
-    _fd.forward_state_into(m.bodies, m.arms, m.system, state.vector, tau, fb, extra, out)
+    _fd.forward_state_into(m.bodies, m.arms, m.system, state._buffer, tau, fb, extra, out)
     status = out[-1]
     if status == _fd.STATUS_NONFINITE:
         raise _nonfinite("forward_dynamics")
@@ -212,7 +212,7 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
         "base_wrench", base_wrench, 6, finite=False)
     f_int = _NONE6 if internal_wrenches is None else _ee(system, internal_wrenches)
     out = np.empty(m.n_joints + 12 * m.n_arms + 19)
-    _id.inverse_state_into(m.bodies, m.arms, m.system, state.vector, qdd, ab, solve_base, known,
+    _id.inverse_state_into(m.bodies, m.arms, m.system, state._buffer, qdd, ab, solve_base, known,
                            f_int, out)
     if out[-1] == _fd.STATUS_NONFINITE:
         raise _nonfinite("inverse_dynamics")
@@ -336,7 +336,8 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
         "qdd_preferred", qdd_preferred, m.n_joints)
     known = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
     Rb, pb, Vb = _base(state)
-    qdd, ab, res = _cons.accelerations_for_payload(m.bodies, m.arms, m.system, state.q, state.qd,
+    q, qd = state.arrays[3:]
+    qdd, ab, res = _cons.accelerations_for_payload(m.bodies, m.arms, m.system, q, qd,
                                                    Rb, pb, Vb, a_o, ab, known, mode, pref)
     scale = max(1.0, float(np.abs(a_o).max()))
     if np.abs(res).max() > 1e-8 * scale:
@@ -347,22 +348,15 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
 
 # -- the open tree ---------------------------------------------------------------------------
 
-def _tree(system, state):
-    check_state(system, state)
-    m = system.model
-    Rb, pb, Vb = _base(state)
-    E, r, Rw, pw, ee_R, ee_p = _fk(m.bodies, m.arms, state.q, Rb, pb)
-    v = np.empty((m.n_joints, 6))
-    body_velocities_into(m.bodies, E, r, Vb, state.qd, _NONE6, v)
-    return m, Rb, pb, Vb, E, r, Rw, v
-
-
 def mass_matrix(system, state: State) -> np.ndarray:
     """Joint-space inertia ``H`` (nv, nv) of the tree (CRBA), order ``[V_b; q̇]`` (``q̇`` if fixed).
 
     The payload is not included (it is a separate body closed by the grasps).
     """
-    m, Rb, pb, Vb, E, r, Rw, v = _tree(system, state)
+    check_state(system, state)
+    m = system.model
+    Rb, pb, Vb = _base(state)
+    E, r, Rw, pw, ee_R, ee_p = _fk(m.bodies, m.arms, state.arrays[3], Rb, pb)
     return _crba.crba(m.bodies, m.system, E, r)
 
 
@@ -373,10 +367,12 @@ def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np
     ee_wrenches : (m, 6) by each EE on its environment, world, about the EE origin.
     Returns ``(base_wrench (6,) base frame, tau (n,))``.
     """
-    m, Rb, pb, Vb, E, r, Rw, v = _tree(system, state)
+    check_state(system, state)
+    m = system.model
+    Rb, pb, Vb = _base(state)
     qdd = check_vector("qdd", qdd, m.n_joints)
     ab = np.zeros(6) if base_acc is None or m.fixed_base else check_vector("base_acc", base_acc, 6)
-    return _rnea.rnea(m.bodies, m.arms, m.system, state.q, state.qd, Rb, pb, Vb, qdd, ab,
+    return _rnea.rnea(m.bodies, m.arms, m.system, *state.arrays[3:], Rb, pb, Vb, qdd, ab,
                       _ee(system, ee_wrenches))
 
 
@@ -393,10 +389,12 @@ def aba(system, state: State, tau, base_wrench=None, ee_wrenches=None) -> tuple[
     ee_wrenches : (m, 6) by each EE on its environment, world, about the EE origin.
     Returns ``(base_acc (6,), qdd (n,))``.
     """
-    m, Rb, pb, Vb, E, r, Rw, v = _tree(system, state)
+    check_state(system, state)
+    m = system.model
+    Rb, pb, Vb = _base(state)
     tau = check_vector("tau", tau, m.n_joints)
     fb = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
-    return _aba.aba(m.bodies, m.arms, m.system, state.q, state.qd, Rb, pb, Vb, tau, fb,
+    return _aba.aba(m.bodies, m.arms, m.system, *state.arrays[3:], Rb, pb, Vb, tau, fb,
                     _ee(system, ee_wrenches))
 
 
@@ -408,7 +406,7 @@ def _offsets(system, state):
         raise ValueError("this needs a payload")
     m = system.model
     Rb, pb, Vb = _base(state)
-    E, r, Rw, pw, ee_R, ee_p = _fk(m.bodies, m.arms, state.q, Rb, pb)
+    E, r, Rw, pw, ee_R, ee_p = _fk(m.bodies, m.arms, state.arrays[3], Rb, pb)
     R_o, p_o = payload_pose(m.arms, ee_R, ee_p)
     offsets = np.empty((m.n_arms, 3))
     grasp_offsets_into(m.arms, R_o, offsets)

@@ -34,7 +34,7 @@ _Frames = namedtuple("_Frames", "Rb pb E r Rw pw ee_R ee_p")
 def _frames(system, state: State) -> _Frames:
     check_state(system, state)
     m = system.model
-    return _Frames(*_obs.frames_state(m.bodies, m.arms, state.vector))
+    return _Frames(*_obs.frames_state(m.bodies, m.arms, state._buffer))
 
 
 def _prescribed(system, prescribed_motion) -> np.ndarray:
@@ -77,7 +77,7 @@ def forward_kinematics(system, state: State) -> Kinematics:
     """Poses of the base, every link, every end-effector and the payload (Eq. 1)."""
     check_state(system, state)
     m = system.model
-    base, links, ees, payload, closure = _obs.poses_state(m.bodies, m.arms, m.system, state.vector)
+    base, links, ees, payload, closure = _obs.poses_state(m.bodies, m.arms, m.system, state._buffer)
     return Kinematics(base_pose=base, link_poses=links, ee_poses=ees,
                       payload_pose=payload if m.has_payload else None, closure_error=closure)
 
@@ -89,7 +89,7 @@ def link_velocities(system, state: State, *, prescribed_motion=None) -> np.ndarr
         ``Φ q̇`` (a prescribed or rheonomic joint), body-frame ``[ω; v]`` of joint k.
     """
     f = _frames(system, state)
-    return _obs.link_velocities_state(system.model.bodies, state.vector,
+    return _obs.link_velocities_state(system.model.bodies, state._buffer,
                                       _prescribed(system, prescribed_motion), f.E, f.r)
 
 
@@ -101,7 +101,7 @@ def ee_twists(system, state: State, *, prescribed_motion=None) -> np.ndarray:
     """
     check_state(system, state)
     m = system.model
-    return _obs.ee_twists_state(m.bodies, m.arms, m.system, state.vector,
+    return _obs.ee_twists_state(m.bodies, m.arms, m.system, state._buffer,
                                 _prescribed(system, prescribed_motion))
 
 
@@ -121,7 +121,7 @@ def ee_jacobians(system, state: State) -> tuple[np.ndarray, np.ndarray]:
     """
     check_state(system, state)
     m = system.model
-    return _obs.ee_jacobians_state(m.bodies, m.arms, state.vector)
+    return _obs.ee_jacobians_state(m.bodies, m.arms, state._buffer)
 
 
 def _require_payload(system, what: str) -> None:
@@ -134,7 +134,7 @@ def payload_twist(system, state: State, *, prescribed_motion=None) -> np.ndarray
     _require_payload(system, "payload_twist")
     check_state(system, state)
     m = system.model
-    return _obs.momentum_state(m.bodies, m.arms, m.system, state.vector,
+    return _obs.momentum_state(m.bodies, m.arms, m.system, state._buffer,
                                _prescribed(system, prescribed_motion))[2]
 
 
@@ -161,7 +161,7 @@ def momentum(system, state: State, *, prescribed_motion=None) -> np.ndarray:
     """
     check_state(system, state)
     m = system.model
-    return _obs.momentum_state(m.bodies, m.arms, m.system, state.vector,
+    return _obs.momentum_state(m.bodies, m.arms, m.system, state._buffer,
                                _prescribed(system, prescribed_motion))[0]
 
 
@@ -169,7 +169,7 @@ def kinetic_energy(system, state: State) -> float:
     """Kinetic energy (J) of base, links and payload (moving with arm 0)."""
     check_state(system, state)
     m = system.model
-    return float(_obs.momentum_state(m.bodies, m.arms, m.system, state.vector, _NO_XI)[1])
+    return float(_obs.momentum_state(m.bodies, m.arms, m.system, state._buffer, _NO_XI)[1])
 
 
 def base_twist_from_momentum(system, state: State, momentum=None, *,
@@ -245,8 +245,8 @@ def close_chain(system, state: State, *, move_first_arm: bool = False, tol: floa
         s = m.arm_slice(0)
         Winv[nb + s.start:nb + s.stop, nb + s.start:nb + s.stop] = 0.0
     q, Rb, pb, err, it = _closure.close_chain_newton(
-        m.bodies, m.arms, m.system, state.q, state.base_rotation,
-        np.ascontiguousarray(state.base_position), Winv, tol, max_iterations)
+        m.bodies, m.arms, m.system, state.arrays[3], state.base_rotation, state.arrays[0], Winv,
+        tol, max_iterations)
     if not err <= tol:
         raise ClosureError(f"close_chain: the grasps did not close (largest closure error "
                            f"{err:.3g} after {it} iterations, tolerance {tol:.3g}); start nearer "

@@ -47,6 +47,7 @@ class State:
     q: np.ndarray
     qd: np.ndarray
     vector: np.ndarray = dataclasses.field(init=False, repr=False)
+    _buffer: np.ndarray = dataclasses.field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -65,13 +66,15 @@ class State:
         x[7:13] = twist
         x[13:13 + n] = q
         x[13 + n:] = qd
-        x.flags.writeable = False
-        set_("vector", x)
-        set_("base_position", x[0:3])
-        set_("base_quaternion", x[3:7])
-        set_("base_twist", x[7:13])
-        set_("q", x[13:13 + n])
-        set_("qd", x[13 + n:])
+        set_("_buffer", x)               # writeable, for the kernels only (one compiled variant)
+        view = x.view()
+        view.flags.writeable = False
+        set_("vector", view)
+        set_("base_position", view[0:3])
+        set_("base_quaternion", view[3:7])
+        set_("base_twist", view[7:13])
+        set_("q", view[13:13 + n])
+        set_("qd", view[13 + n:])
 
     @classmethod
     def at_rest(cls, system, q=None, *, base_position=(0.0, 0.0, 0.0),
@@ -96,6 +99,14 @@ class State:
         quat = x[3:7] / np.linalg.norm(x[3:7])
         return cls(base_position=x[0:3], base_quaternion=quat, base_twist=x[7:13],
                    q=x[13:13 + n], qd=x[13 + n:])
+
+    @property
+    def arrays(self):
+        """``(p_b, quat_b, V_b, q, q̇)`` as writeable views of the kernels' buffer (internal:
+        read-only and writeable arrays are distinct types to the compiler; one set is kept)."""
+        x = self._buffer
+        n = (x.shape[0] - 13) // 2
+        return x[0:3], x[3:7], x[7:13], x[13:13 + n], x[13 + n:]
 
     @property
     def base_rotation(self) -> np.ndarray:
@@ -129,8 +140,8 @@ def check_vector(name: str, value, size: int, *, finite: bool = True) -> np.ndar
         np.ascontiguousarray(value, dtype=np.float64)
     if a.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got {a.shape}")
-    if not a.flags.c_contiguous:
-        a = np.ascontiguousarray(a)
+    if not (a.flags.c_contiguous and a.flags.writeable):   # kernels take writeable C arrays
+        a = np.array(a, dtype=np.float64, order="C")
     if finite and not np.isfinite(a).all():
         raise ValueError(f"{name} contains NaN or infinite values")
     return a

@@ -15,7 +15,7 @@ import numpy as np
 from coopdyn._jit import jit
 from coopdyn.algorithms.kinematics import ee_jacobians_into, forward_kinematics
 from coopdyn.algorithms.crba import crba
-from coopdyn.algorithms.dense import cholesky_solve, psd_pinv_solve
+from coopdyn.algorithms.dense import cholesky_solve, matmul, matmul_tn, matvec, psd_pinv_solve
 from coopdyn.algorithms.payload import (
     closure_errors_into, payload_mass_matrix, payload_pose, payload_world_inertia,
 )
@@ -61,15 +61,17 @@ def closure_residual(bodies, arms, q, Rb, pb):
 @jit
 def weighted_step(G, Winv, e, damping):
     """``δ = W⁻¹ Gᵀ (G W⁻¹ Gᵀ + μ 1)⁻¹ e``: the W-norm-least change that gives ``G δ = e``."""
-    WG = Winv @ G.T
-    S = G @ WG
-    mu = damping * max(1.0, np.max(np.diag(S)))
+    WG = matmul(Winv, np.ascontiguousarray(G.T))
+    S = matmul(G, WG)
+    top = 1.0
     for k in range(S.shape[0]):
-        S[k, k] += mu
+        top = max(top, S[k, k])
+    for k in range(S.shape[0]):
+        S[k, k] += damping * top
     x, ok = cholesky_solve(S, e)
     if not ok:
         x = psd_pinv_solve(S, e)
-    return WG @ x
+    return matvec(WG, x)
 
 
 @jit
@@ -78,7 +80,7 @@ def apply_step(q, Rb, pb, delta, nb):
     q_new = q + delta[nb:]
     if nb == 0:
         return q_new, Rb, pb
-    return q_new, Rb @ so3_exp(delta[:3]), pb + Rb @ delta[3:6]
+    return q_new, matmul(Rb, so3_exp(delta[:3])), pb + matvec(Rb, delta[3:6])
 
 
 @jit
@@ -90,7 +92,7 @@ def close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, max_iteration
     """
     nb = 0 if system[0].fixed_base else 6
     e, Rw, pw, ee_p = closure_residual(bodies, arms, q, Rb, pb)
-    norm = np.sqrt(e @ e)
+    norm = np.sqrt(np.sum(e * e))
     damping = 1e-12
     it = 0
     while it < max_iterations and np.max(np.abs(e)) > tol:
@@ -100,7 +102,7 @@ def close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, max_iteration
         for _ in range(30):
             q_try, Rb_try, pb_try = apply_step(q, Rb, pb, weighted_step(G, Winv, e, damping), nb)
             e_try, Rw_try, pw_try, ee_try = closure_residual(bodies, arms, q_try, Rb_try, pb_try)
-            norm_try = np.sqrt(e_try @ e_try)
+            norm_try = np.sqrt(np.sum(e_try * e_try))
             if norm_try < norm:
                 improved = True
                 break
@@ -115,8 +117,12 @@ def close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, max_iteration
 @jit
 def project_velocity_kernel(G, Winv, nu):
     """``ν − W⁻¹ Gᵀ (G W⁻¹ Gᵀ)⁺ G ν``: the W-nearest ``ν`` with ``G ν = 0``."""
-    WG = Winv @ G.T
-    return nu - WG @ psd_pinv_solve(G @ WG, G @ nu)
+    WG = matmul(Winv, np.ascontiguousarray(G.T))
+    step = matvec(WG, psd_pinv_solve(matmul(G, WG), matvec(G, nu)))
+    out = nu.copy()
+    for k in range(out.shape[0]):
+        out[k] -= step[k]
+    return out
 
 
 @jit
@@ -148,4 +154,4 @@ def kinetic_metric(bodies, arms, system, E, r, Rb, pb, Rw, pw, ee_R, ee_p):
         J0[4, c] += w2 * d[0] - w0 * d[2]
         J0[5, c] += w0 * d[1] - w1 * d[0]
     M_o = payload_mass_matrix(system, payload_world_inertia(system, R_o))
-    return H + J0.T @ (M_o @ J0)
+    return H + matmul_tn(J0, matmul(M_o, J0))

@@ -19,7 +19,7 @@ from coopdyn.algorithms.cframe import (
 )
 from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms, stacked_jacobian
 from coopdyn.algorithms.crba import crba
-from coopdyn.algorithms.dense import cholesky_solve, psd_pinv_solve
+from coopdyn.algorithms.dense import cholesky_solve, matmul, matvec, matvec_t, psd_pinv_solve
 from coopdyn.algorithms.inverse import payload_wrench
 from coopdyn.algorithms.kinematics import base_twist_map_into, forward_kinematics
 from coopdyn.algorithms.payload import grasp_map_into
@@ -59,7 +59,7 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     ee_accelerations_c_into(arms, ee_p, pb, v, a_bias, np.zeros(3), Jdnu)    # J̇ν
     Wdv = np.empty(6 * m)
     grasp_velocity_terms_into(offsets, v_o, Wdv)
-    rhs = W @ payload_acc + Wdv - Jdnu.reshape(-1)
+    rhs = matvec(W, payload_acc) + Wdv - Jdnu.reshape(-1)
     nb = 0 if mode == FIXED else 6
     J = stacked_jacobian(bodies, arms, nb, Rb, pb, Rw, pw, ee_p)
     Jq = np.ascontiguousarray(J[:, nb:])
@@ -71,22 +71,23 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     Hbb_c0 = np.zeros(6)
     if mode == FREE_FLYING:
         ab[:] = base_acc
-        rhs -= Jb @ ab
+        rhs -= matvec(Jb, ab)
     elif mode == FREE_FLOATING:
         H = crba(bodies, system, E, r)
         Cb, Cq = rnea(bodies, arms, system, q, qd, Rb, pb, Vb, np.zeros(n), np.zeros(6),
                       np.zeros((0, 6)))
         B = np.empty((6, 6))
         base_twist_map_into(Rb, pb, p_o, B)
-        c0 = Cb + B.T @ payload_wrench(system, I_o, payload_acc, b_o) - base_wrench
+        c0 = Cb + matvec_t(B, payload_wrench(system, I_o, payload_acc, b_o)) - base_wrench
         Hbb = np.ascontiguousarray(H[:6, :6])
         Hbq = np.ascontiguousarray(H[:6, 6:])
         Hbb_Hbq, ok = cholesky_solve(Hbb, Hbq)
         Hbb_c0, ok = cholesky_solve(Hbb, c0)
-        Jq = Jq - Jb @ Hbb_Hbq                   # a_b = −H_bb⁻¹ (c0 + H_bq q̈)
-        rhs += Jb @ Hbb_c0
+        Jq = Jq - matmul(Jb, Hbb_Hbq)            # a_b = −H_bb⁻¹ (c0 + H_bq q̈)
+        rhs += matvec(Jb, Hbb_c0)
     # least-norm least-squares change from the preferred q̈: x = Jqᵀ (Jq Jqᵀ)⁺ (rhs − Jq q̈*)
-    x = qdd_preferred + Jq.T @ psd_pinv_solve(Jq @ Jq.T, rhs - Jq @ qdd_preferred)
+    JJ = matmul(Jq, np.ascontiguousarray(Jq.T))
+    x = qdd_preferred + matvec_t(Jq, psd_pinv_solve(JJ, rhs - matvec(Jq, qdd_preferred)))
     if mode == FREE_FLOATING:
-        ab = -(Hbb_c0 + Hbb_Hbq @ x)
-    return x, ab, Jq @ x - rhs
+        ab = -(Hbb_c0 + matvec(Hbb_Hbq, x))
+    return x, ab, matvec(Jq, x) - rhs

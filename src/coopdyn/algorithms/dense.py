@@ -168,3 +168,58 @@ def inverse3(A):
     inv[2, 2] = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
     det = A[0, 0] * inv[0, 0] + A[0, 1] * inv[1, 0] + A[0, 2] * inv[2, 0]
     return inv / det
+
+
+@jit
+def matmul(A, B):
+    """``A B`` (k, l) for A (k, p), B (p, l): plain loops (LAPACK/BLAS bindings compile slowly)."""
+    k, p = A.shape
+    l = B.shape[1]
+    C = np.zeros((k, l))
+    for i in range(k):
+        for r in range(p):
+            a = A[i, r]
+            if a != 0.0:
+                for j in range(l):
+                    C[i, j] += a * B[r, j]
+    return C
+
+
+@jit
+def matmul_tn(A, B):
+    """``Aᵀ B`` (p, l) for A (k, p), B (k, l)."""
+    k, p = A.shape
+    l = B.shape[1]
+    C = np.zeros((p, l))
+    for r in range(k):
+        for i in range(p):
+            a = A[r, i]
+            if a != 0.0:
+                for j in range(l):
+                    C[i, j] += a * B[r, j]
+    return C
+
+
+@jit
+def matvec(A, x):
+    """``A x`` (k,) for A (k, p), x (p,)."""
+    k, p = A.shape
+    y = np.zeros(k)
+    for i in range(k):
+        t = 0.0
+        for r in range(p):
+            t += A[i, r] * x[r]
+        y[i] = t
+    return y
+
+
+@jit
+def matvec_t(A, x):
+    """``Aᵀ x`` (p,) for A (k, p), x (k,)."""
+    k, p = A.shape
+    y = np.zeros(p)
+    for r in range(k):
+        a = x[r]
+        for i in range(p):
+            y[i] += A[r, i] * a
+    return y

@@ -81,7 +81,7 @@ def project_state(bodies, arms, system, x, tol, fail_tol):
             return y, PROJECTION_FAILED
         y[0:3] = pb
         quat = rotation_to_quat(Rb)
-        if quat @ x[3:7] < 0.0:          # keep the quaternion on the integrated branch
+        if np.sum(quat * x[3:7]) < 0.0:  # keep the quaternion on the integrated branch
             quat = -quat
         y[3:7] = quat
         y[13:13 + n] = q
