@@ -111,14 +111,6 @@ def kkt_dynamics(ref, q, v, tau, rcond: float = 1e-10):
     return base, qdd, payload_acceleration(q, v, a), f_e
 
 
-def momentum(ref, q, v) -> np.ndarray:
-    """Pinocchio's centroidal momentum moved to the world origin, ``[L; p]`` (6,)."""
-    pin.computeCentroidalMomentum(ref.model, ref.data, q, v)
-    c = ref.data.com[0]
-    h = ref.data.hg
-    return np.concatenate([h.angular + np.cross(c, h.linear), h.linear])
-
-
 def link_motion(ref, motions) -> np.ndarray:
     """Stack Pinocchio per-joint motions (data.v or data.a) of the arm links as ``[ω; v]`` (6N,)."""
     ids = [i for arm in ref.arm_joint_ids for i in arm]

@@ -168,3 +168,34 @@ CONFIGS = [
     ([7, 2, 5], "fixed", 0.3),
     ([4, 4], "heavy", 1.0),
 ]
+
+
+def planar_pair_case() -> Case:
+    """Two planar 3R arms on a fixed base hold a payload: the grasps over-constrain them
+    (out-of-plane internal moments are not unique)."""
+    def arm(name, sign):
+        link = lambda a: Link(joint="revolute", dh=DH(a=a), mass=2.0,  # noqa: E731
+                              com=(a / 2, 0, 0), inertia=Inertia(0.01, 0.05, 0.05))
+        return Arm(name=name, links=(link(0.0), link(0.5), link(0.4)),
+                   mount=Pose(xyz=(0.0, sign * 0.3, 0.0)), tool=Pose(xyz=(0.3, 0, 0)))
+
+    desc = Description(base=Base(fixed=True), arms=(arm("a", 1.0), arm("b", -1.0)),
+                       payload=Payload(mass=3.0, inertia=Inertia(0.1, 0.1, 0.1),
+                                       grasps=(Grasp(arm="a"), Grasp(arm="b"))))
+    return make_case(np.random.default_rng(9), desc)
+
+
+def perturb_and_close(case, rng, scale: float):
+    """Perturb every arm but the first, close the chain again, and check the closure.
+
+    Returns ``(closed, perturbed_q)``; arm 0's joints are the Newton iteration's anchor.
+    """
+    s0 = case.system.joint_slice(0)
+    q = case.state.q.copy()
+    q[s0.stop:] += rng.normal(scale=scale, size=q.size - s0.stop)
+    perturbed = case.state.replace(q=q)
+    assert np.abs(cd.forward_kinematics(case.system, perturbed).closure_error).max() > 1e-3
+    closed = cd.close_chain(case.system, perturbed)
+    assert np.abs(cd.forward_kinematics(case.system, closed).closure_error).max() <= 1e-12
+    np.testing.assert_array_equal(closed.q[s0], case.state.q[s0])
+    return closed, q

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import coopdyn as cd
-from tests.systems import assert_rel, make_case, random_description
+from tests.systems import assert_rel, make_case, perturb_and_close, random_description
 
 
 def _case(seed, joints, base="light", prismatic=0.0):
@@ -16,15 +16,7 @@ def _case(seed, joints, base="light", prismatic=0.0):
                                               (3, [7, 6, 7, 7], "heavy"), (9, [7, 6], "light")])
 def test_close_chain_recovers_a_perturbed_configuration(seed, joints, base):
     case = _case(seed, joints, base)
-    rng = np.random.default_rng(seed)
-    s0 = case.system.joint_slice(0)
-    q = case.state.q.copy()
-    q[s0.stop:] += rng.normal(scale=0.05, size=q.size - s0.stop)
-    perturbed = case.state.replace(q=q)
-    assert np.abs(cd.forward_kinematics(case.system, perturbed).closure_error).max() > 1e-3
-    closed = cd.close_chain(case.system, perturbed)
-    assert np.abs(cd.forward_kinematics(case.system, closed).closure_error).max() <= 1e-12
-    np.testing.assert_array_equal(closed.q[s0], case.state.q[s0])
+    closed, q = perturb_and_close(case, np.random.default_rng(seed), 0.05)
     assert np.abs(closed.q - q).max() < 0.5, "a nearby solution"
     Jq = cd.ee_jacobians(case.system, case.state)[1]
     conditioned = all(np.linalg.svd(Jq[6 * j:6 * j + 6, case.system.joint_slice(j)],

@@ -8,10 +8,10 @@ import pinocchio as pin
 import pytest
 
 import coopdyn as cd
-from coopdyn.model import DH, Arm, Base, Description, Grasp, Inertia, Link, Payload
+from coopdyn.model import Base, Inertia
 from coopdyn.spatial import se3_exp, rotation_to_quat
 from tests.reference.pinocchio_dynamics import closed_chain_kkt, generalized_force
-from tests.systems import assert_rel, make_case, random_description
+from tests.systems import assert_rel, make_case, planar_pair_case, random_description
 
 
 def _advance(state, fd, h):
@@ -103,21 +103,10 @@ def test_consistent_accelerations_reports_unreachable_motion():
         cd.consistent_accelerations(case.system, case.state, np.ones(6))
 
 
-def _planar_arm(name, sign):
-    link = lambda a: Link(joint="revolute", dh=DH(a=a), mass=2.0, com=(a / 2, 0, 0),  # noqa: E731
-                          inertia=Inertia(0.01, 0.05, 0.05))
-    return Arm(name=name, links=(link(0.0), link(0.5), link(0.4)),
-               mount=cd.model.Pose(xyz=(0.0, sign * 0.3, 0.0)), tool=cd.model.Pose(xyz=(0.3, 0, 0)))
-
-
 def test_over_constrained_planar_grasp():
     """Two planar 3R arms hold a payload: out-of-plane internal moments are not unique."""
-    arms = (_planar_arm("a", 1.0), _planar_arm("b", -1.0))
-    desc = Description(base=Base(fixed=True), arms=arms,
-                       payload=Payload(mass=3.0, inertia=Inertia(0.1, 0.1, 0.1),
-                                       grasps=(Grasp(arm="a"), Grasp(arm="b"))))
-    rng = np.random.default_rng(9)
-    case = make_case(rng, desc)
+    case = planar_pair_case()
+    rng = np.random.default_rng(10)
     tau = rng.normal(size=6)
     fd = cd.forward_dynamics(case.system, case.state, tau)
     assert not fd.regular

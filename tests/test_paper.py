@@ -20,6 +20,7 @@ from coopdyn.algorithms.crba import crba
 from coopdyn.algorithms.kinematics import forward_kinematics
 from coopdyn.paper.composite import blk
 from tests import paper_helpers as ph
+from tests.reference.pinocchio_dynamics import pinocchio_momentum
 from tests.systems import CONFIGS, assert_rel, make_case, random_description
 
 CASES = [(seed, tuple(j), base, pr, grav) for seed in range(2) for (j, base, pr) in CONFIGS
@@ -228,7 +229,7 @@ def test_eq15_J_is_the_payload_free_generalized_jacobian(case):
 def test_momentum(case):
     case, cm = case
     mm = paper.momentum_matrices(cm)
-    assert_rel(mm.P, ph.momentum(case.ref, case.pin_q, case.pin_v), what="Eq. 5 P")
+    assert_rel(mm.P, pinocchio_momentum(case.ref, case.pin_q, case.pin_v), what="Eq. 5 P")
     A_b, A_q = cd.momentum_matrix(case.system, case.state)
     if not cm.fixed_base:
         assert_rel(mm.A_b, A_b, what="A_b")
@@ -246,7 +247,7 @@ def test_generalized_jacobian(case):
     if cm.fixed_base:
         return
     mm = paper.momentum_matrices(cm)
-    P0 = ph.momentum(case.ref, case.pin_q, case.pin_v)
+    P0 = pinocchio_momentum(case.ref, case.pin_q, case.pin_v)
     assert_rel(gj.base_twist(mm.A_b, cm.qd, P0=P0), cm.V_b, what="Eq. 6 V_b (slip 7)")
     xi = _rng(case).normal(size=6 * cm.N)
     cm_xi = paper.composite_matrices(case.system, case.state, xi=xi)

@@ -8,11 +8,10 @@ import pytest
 
 import coopdyn as cd
 from coopdyn.control import BaseStationKeeping, JointPD, PayloadTracking, PosePath, ResolvedRate
-from coopdyn.model import Base, Description, Grasp, Inertia, Payload
 from coopdyn.simulation import integrators
 from coopdyn.spatial import quat_to_rotation, rotation_to_rpy, so3_log
 from tests.reference.pinocchio_closed import PinocchioConstrained
-from tests.systems import assert_rel, make_case, random_description
+from tests.systems import assert_rel, make_case, planar_pair_case, random_description
 
 
 def _moving_example(seed=0, speed=0.3, momentum=(0.5, -0.2, 0.3, 1.0, 0.5, -0.3)):
@@ -206,20 +205,10 @@ def test_a_closure_that_cannot_be_restored_stops_the_run():
     assert 0.1 <= tr.t[-1] < 1.0 and np.all(np.isfinite(tr.q))
 
 
-def _planar_pair():
-    from tests.test_dynamics_physics import _planar_arm
-    arms = (_planar_arm("a", 1.0), _planar_arm("b", -1.0))
-    desc = Description(base=Base(fixed=True), arms=arms,
-                       payload=Payload(mass=3.0, inertia=Inertia(0.1, 0.1, 0.1),
-                                       grasps=(Grasp(arm="a"), Grasp(arm="b"))))
-    rng = np.random.default_rng(9)
-    return make_case(rng, desc)
-
-
 def test_a_constraint_turning_singular_stops_the_run():
     """Over-constrained grasps are accepted when a run starts so; a regular run that meets
     them is stopped (here forced by telling the step the start was regular)."""
-    case = _planar_pair()
+    case = planar_pair_case()
     m = case.system.model
     x = cd.simulation.pack_state(case.state)
     tau = np.zeros(m.n_joints)

@@ -4,14 +4,16 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 import pytest
 import yaml
 
 import coopdyn as cd
 from coopdyn.model.description import UrdfArm
 from coopdyn.model.urdf import urdf_chain
-from tests.systems import assert_rel, case_at
+from tests.pinocchio_checks import (
+    check_generalized_jacobian, check_momentum, check_poses, check_velocities,
+)
+from tests.systems import assert_rel, case_at, perturb_and_close
 from tests.urdf_cases import (
     CASE_NAMES, PANDA_URDF, UR5_URDF, build_case, case_description, make_urdf_case,
     panda_arm,
@@ -28,54 +30,6 @@ def case(request, tmp_path_factory):
 
 
 # -- checks against Pinocchio, reusable for any case --------------------------------------
-
-def _pin_forward(case):
-    ref = case.ref
-    pin.forwardKinematics(ref.model, ref.data, case.pin_q, case.pin_v)
-    pin.updateFramePlacements(ref.model, ref.data)
-    return ref
-
-
-def check_poses(case):
-    ref = _pin_forward(case)
-    kin = cd.forward_kinematics(case.system, case.state)
-    for j, f in enumerate(ref.ee_frames):
-        assert_rel(kin.ee_poses[j], ref.data.oMf[f].homogeneous, what=f"ee pose {j}")
-    for k, jid in enumerate(i for ids in ref.arm_joint_ids for i in ids):
-        assert_rel(kin.link_poses[k], ref.data.oMi[jid].homogeneous, what=f"link {k}")
-    if case.payload_pose is not None:
-        assert_rel(kin.payload_pose, ref.data.oMi[ref.payload_joint].homogeneous, what="payload")
-        assert_rel(kin.closure_error, np.zeros_like(kin.closure_error), scale=1.0, rtol=1e-12)
-
-
-def check_velocities(case):
-    ref = _pin_forward(case)
-    ids = [i for ids in ref.arm_joint_ids for i in ids]
-    expected = np.array([np.concatenate([ref.data.v[i].angular, ref.data.v[i].linear])
-                         for i in ids])
-    assert_rel(cd.link_velocities(case.system, case.state), expected, what="link velocities")
-    V = cd.ee_twists(case.system, case.state)
-    for j, f in enumerate(ref.ee_frames):
-        m = pin.getFrameVelocity(ref.model, ref.data, f, pin.LOCAL_WORLD_ALIGNED)
-        assert_rel(V[j], np.concatenate([m.angular, m.linear]), what=f"ee twist {j}")
-    Jb, Jq = cd.ee_jacobians(case.system, case.state)
-    for j, f in enumerate(ref.ee_frames):
-        J = ref.coopdyn_columns(ref.motion_rows(pin.computeFrameJacobian(
-            ref.model, ref.data, case.pin_q, f, pin.LOCAL_WORLD_ALIGNED)))
-        if ref.floating:
-            assert_rel(Jb[6 * j:6 * j + 6], J[:, :6], what=f"Jb {j}")
-        assert_rel(Jq[6 * j:6 * j + 6], J[:, ref.nb:], what=f"Jq {j}")
-
-
-def check_momentum(case):
-    ref = case.ref
-    pin.computeCentroidalMomentum(ref.model, ref.data, case.pin_q, case.pin_v)
-    c, h = ref.data.com[0], ref.data.hg
-    expected = np.concatenate([h.angular + np.cross(c, h.linear), h.linear])
-    assert_rel(cd.momentum(case.system, case.state), expected, what="momentum")
-    T = pin.computeKineticEnergy(ref.model, ref.data, case.pin_q, case.pin_v)
-    assert_rel(cd.kinetic_energy(case.system, case.state), T, what="kinetic energy")
-
 
 def check_bodies(case):
     """Compiled placements and lumped inertias equal those Pinocchio's parser produced.
@@ -123,12 +77,7 @@ def test_momentum_and_energy(case):
 @pytest.mark.parametrize("name", ["panda", "mixed", "random"])
 def test_generalized_jacobian_at_zero_momentum(name, tmp_path):
     zero = build_case(name, 1, directory=tmp_path, zero_momentum=True)
-    ref = _pin_forward(zero)
-    Jstar = cd.generalized_jacobian(zero.system, zero.state)
-    for j, f in enumerate(ref.ee_frames):
-        m = pin.getFrameVelocity(ref.model, ref.data, f, pin.LOCAL_WORLD_ALIGNED)
-        assert_rel((Jstar @ zero.state.qd)[6 * j:6 * j + 6], np.concatenate([m.angular, m.linear]),
-                   what=f"J* q̇, arm {j}")
+    check_generalized_jacobian(zero)
 
 
 # -- the chain itself ---------------------------------------------------------------------
@@ -330,15 +279,7 @@ def test_mixed_system_from_a_model_file_matches_pinocchio(tmp_path):
 @pytest.mark.parametrize("name,seed", [("mixed", 0), ("mixed", 1), ("panda", 0), ("random", 0)])
 def test_close_chain_with_urdf_arms(name, seed, tmp_path):
     case = build_case(name, seed, directory=tmp_path)
-    rng = np.random.default_rng(seed)
-    s0 = case.system.joint_slice(0)
-    q = case.state.q.copy()
-    q[s0.stop:] += rng.normal(scale=0.03, size=q.size - s0.stop)
-    perturbed = case.state.replace(q=q)
-    assert np.abs(cd.forward_kinematics(case.system, perturbed).closure_error).max() > 1e-3
-    closed = cd.close_chain(case.system, perturbed)
-    assert np.abs(cd.forward_kinematics(case.system, closed).closure_error).max() <= 1e-12
-    np.testing.assert_array_equal(closed.q[s0], case.state.q[s0])
+    perturb_and_close(case, np.random.default_rng(seed), 0.03)
 
 
 # -- the shipped example ------------------------------------------------------------------

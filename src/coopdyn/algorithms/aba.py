@@ -15,11 +15,10 @@ import numpy as np
 
 from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.cframe import (
-    base_motion_to_c, c_frame_into, c_to_base, c_velocities_into, dot6, ee_wrench_to_c_into,
-    joint_velocity_product_into,
+    base_motion_to_c, c_to_base, dot6, ee_wrench_to_c_into, joint_velocity_product_into,
+    tree_state,
 )
 from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
-from coopdyn.algorithms.kinematics import frames_into
 from coopdyn.spatial.inertia import rigid_inertia_matrix_into
 from coopdyn.spatial.linalg3 import zero_fill
 
@@ -152,22 +151,7 @@ def aba(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, ee_f):
     Returns ``(base_acc (6,) — zeros for a fixed base, qdd (n,))``.
     """
     n = bodies.shape[0]
-    m = arms.shape[0]
-    E = np.empty((n, 3, 3))
-    r = np.empty((n, 3))
-    Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    ee_R = np.empty((m, 3, 3))
-    ee_p = np.empty((m, 3))
-    frames_into(bodies, arms, q, Rb, pb, E, r, Rw, pw, ee_R, ee_p)
-    S = np.empty((n, 6))
-    mass = np.empty(n + 1)
-    h = np.empty((n + 1, 3))
-    Ib = np.empty((n + 1, 3, 3))
-    c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib)
-    v0 = base_motion_to_c(Rb, Vb)
-    v = np.empty((n, 6))
-    c_velocities_into(bodies, S, v0, qd, v)
+    Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(bodies, arms, system, q, qd, Rb, pb, Vb)
     IA = np.empty((n, 6, 6))
     pA = np.empty((n, 6))
     c = np.empty((n, 6))

@@ -16,7 +16,7 @@ from coopdyn.algorithms.cframe import ee_twists_c_into
 from coopdyn.algorithms.constrained import payload_terms
 from coopdyn.algorithms.kinematics import base_rotation
 from coopdyn.algorithms.payload import closure_errors_into
-from coopdyn.algorithms.rnea import tree_state
+from coopdyn.algorithms.cframe import tree_state
 
 
 @jit

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit, jit_inline
+from coopdyn.algorithms.kinematics import world_frames_into
 from coopdyn.model.compiled import REVOLUTE
 from coopdyn.spatial.linalg3 import zero_fill
 
@@ -185,3 +186,24 @@ def ee_twists_c_into(arms, ee_p, pb, v, ee_V):
         ee_V[j, 3] = v[k, 3] + w1 * d2 - w2 * d1
         ee_V[j, 4] = v[k, 4] + w2 * d0 - w0 * d2
         ee_V[j, 5] = v[k, 5] + w0 * d1 - w1 * d0
+
+
+@jit
+def tree_state(bodies, arms, system, q, qd, Rb, pb, Vb):
+    """Frames and ``C`` quantities of the tree: ``(Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v)``."""
+    n = bodies.shape[0]
+    m = arms.shape[0]
+    Rw = np.empty((n, 3, 3))
+    pw = np.empty((n, 3))
+    ee_R = np.empty((m, 3, 3))
+    ee_p = np.empty((m, 3))
+    world_frames_into(bodies, arms, q, Rb, pb, Rw, pw, ee_R, ee_p)
+    S = np.empty((n, 6))
+    mass = np.empty(n + 1)
+    h = np.empty((n + 1, 3))
+    Ib = np.empty((n + 1, 3, 3))
+    c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib)
+    v0 = base_motion_to_c(Rb, Vb)
+    v = np.empty((n, 6))
+    c_velocities_into(bodies, S, v0, qd, v)
+    return Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v

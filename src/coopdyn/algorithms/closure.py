@@ -23,8 +23,8 @@ from coopdyn.spatial.rotation import so3_exp
 
 
 @jit
-def constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p):
-    """``G`` (6(m−1), nv) of the loop-closure velocity constraint ``G ν = 0``."""
+def stacked_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p):
+    """``J = [J_b  J_q]`` (6m, nv) of every end-effector twist (Eq. 3–4; no ``J_b`` if fixed)."""
     n = bodies.shape[0]
     m = arms.shape[0]
     nb = 0 if system[0].fixed_base else 6
@@ -35,12 +35,21 @@ def constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p):
     if nb:
         J[:, :6] = Jb
     J[:, nb:] = Jq
-    G = np.empty((6 * (m - 1), nb + n))
+    return J
+
+
+@jit
+def constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p):
+    """``G`` (6(m−1), nv) of the loop-closure velocity constraint ``G ν = 0``."""
+    m = arms.shape[0]
+    J = stacked_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p)
+    nv = J.shape[1]
+    G = np.empty((6 * (m - 1), nv))
     for j in range(1, m):
         d = ee_p[j] - ee_p[0]
         Gj = G[6 * (j - 1):6 * j]
         Gj[:, :] = J[6 * j:6 * j + 6] - J[0:6]
-        for c in range(nb + n):          # − T(d) V_e0: the linear rows gain d × ω_0
+        for c in range(nv):              # − T(d) V_e0: the linear rows gain d × ω_0
             w0, w1, w2 = J[0, c], J[1, c], J[2, c]
             Gj[3, c] -= w1 * d[2] - w2 * d[1]
             Gj[4, c] -= w2 * d[0] - w0 * d[2]
@@ -136,19 +145,10 @@ def kinetic_metric(bodies, arms, system, E, r, Rb, pb, Rw, pw, ee_R, ee_p):
     H = crba(bodies, system, E, r)
     if not system[0].has_payload:
         return H
-    n = bodies.shape[0]
-    m = arms.shape[0]
-    nb = 0 if system[0].fixed_base else 6
-    Jb = np.empty((6 * m, 6))
-    Jq = np.empty((6 * m, n))
-    ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq)
-    J0 = np.empty((6, nb + n))
-    if nb:
-        J0[:, :6] = Jb[:6]
-    J0[:, nb:] = Jq[:6]
+    J0 = stacked_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p)[:6].copy()
     R_o, p_o = payload_pose(arms, ee_R, ee_p)
     d = p_o - ee_p[0]
-    for c in range(nb + n):                  # Q J_0: v_com = v_e0 + ω × d (rows 3–5)
+    for c in range(J0.shape[1]):             # Q J_0: v_com = v_e0 + ω × d (rows 3–5)
         w0, w1, w2 = J0[0, c], J0[1, c], J0[2, c]
         J0[3, c] += w1 * d[2] - w2 * d[1]
         J0[4, c] += w2 * d[0] - w0 * d[2]

@@ -38,7 +38,7 @@ from coopdyn.algorithms.kinematics import base_rotation, ee_jacobians_into
 from coopdyn.algorithms.payload import (
     grasp_offsets_into, payload_bias, payload_pose, payload_twist, payload_world_inertia,
 )
-from coopdyn.algorithms.rnea import tree_state
+from coopdyn.algorithms.cframe import tree_state
 from coopdyn.spatial.linalg3 import copy_into, zero_fill
 
 STATUS_OK = 0

@@ -15,6 +15,8 @@ import numpy as np
 
 from coopdyn._jit import jit, jit_inline
 from coopdyn.spatial.linalg3 import zero_fill
+from coopdyn.spatial.motion import motion_transform_into
+from coopdyn.spatial.rotation import quat_to_rotation
 from coopdyn.model.compiled import REVOLUTE
 
 
@@ -28,18 +30,7 @@ def axis_index(joint_type):
 def base_rotation(quat):
     """Base → world rotation (3, 3) from the base quaternion ``[x, y, z, w]`` (normalised here)."""
     n = np.sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3])
-    x, y, z, w = quat[0] / n, quat[1] / n, quat[2] / n, quat[3] / n
-    R = np.empty((3, 3))
-    R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    R[0, 1] = 2.0 * (x * y - z * w)
-    R[0, 2] = 2.0 * (x * z + y * w)
-    R[1, 0] = 2.0 * (x * y + z * w)
-    R[1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    R[1, 2] = 2.0 * (y * z - x * w)
-    R[2, 0] = 2.0 * (x * z - y * w)
-    R[2, 1] = 2.0 * (y * z + x * w)
-    R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
-    return R
+    return quat_to_rotation(quat / n)
 
 
 @jit
@@ -155,18 +146,6 @@ def forward_kinematics(bodies, arms, q, Rb, pb):
 
 
 @jit_inline
-def transform_motion(E, r, m, out):
-    """``out = X m`` (RBDA eq. 2.24): ``[E ω; E (v + ω × r)]``; ``out`` must not alias ``m``."""
-    wx, wy, wz = m[0], m[1], m[2]
-    ux = m[3] + wy * r[2] - wz * r[1]
-    uy = m[4] + wz * r[0] - wx * r[2]
-    uz = m[5] + wx * r[1] - wy * r[0]
-    for k in range(3):
-        out[k] = E[k, 0] * wx + E[k, 1] * wy + E[k, 2] * wz
-        out[3 + k] = E[k, 0] * ux + E[k, 1] * uy + E[k, 2] * uz
-
-
-@jit_inline
 def transform_force_to_parent(E, r, f, out, scale):
     """``out += scale · Xᵀ f`` (RBDA eq. 2.25): ``[Eᵀ n + r × Eᵀ f; Eᵀ f]``."""
     fx = E[0, 0] * f[3] + E[1, 0] * f[4] + E[2, 0] * f[5]
@@ -194,7 +173,7 @@ def body_velocities_into(bodies, E, r, Vb, qd, xi, v):
     for i in range(bodies.shape[0]):
         b = bodies[i]
         vp = Vb if b.parent < 0 else v[b.parent]
-        transform_motion(E[i], r[i], vp, v[i])
+        motion_transform_into(E[i], r[i], vp, v[i])
         v[i, axis_index(b.joint_type)] += qd[i]
         if use_xi:
             for k in range(6):

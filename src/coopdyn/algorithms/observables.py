@@ -15,7 +15,7 @@ from coopdyn.algorithms.cframe import (
     base_motion_to_c, c_frame_into, dot6, ee_twists_c_into,
 )
 from coopdyn.algorithms.kinematics import (
-    base_rotation, body_velocities_into, ee_jacobians_into, frames_into,
+    base_rotation, body_velocities_into, ee_jacobians_into, forward_kinematics,
 )
 from coopdyn.algorithms.payload import (
     closure_errors_into, payload_pose, payload_twist, payload_world_inertia,
@@ -26,17 +26,9 @@ from coopdyn.spatial.inertia import rigid_inertia_apply_into
 @jit
 def frames_state(bodies, arms, x):
     """``(Rb, pb, E, r, Rw, pw, ee_R, ee_p)``: every frame of the state vector ``x``."""
-    n = bodies.shape[0]
-    m = arms.shape[0]
     Rb = base_rotation(x[3:7])
     pb = x[0:3].copy()
-    E = np.empty((n, 3, 3))
-    r = np.empty((n, 3))
-    Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    ee_R = np.empty((m, 3, 3))
-    ee_p = np.empty((m, 3))
-    frames_into(bodies, arms, x[13:13 + n], Rb, pb, E, r, Rw, pw, ee_R, ee_p)
+    E, r, Rw, pw, ee_R, ee_p = forward_kinematics(bodies, arms, x[13:13 + bodies.shape[0]], Rb, pb)
     return Rb, pb, E, r, Rw, pw, ee_R, ee_p
 
 

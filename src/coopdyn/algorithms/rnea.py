@@ -12,10 +12,9 @@ import numpy as np
 
 from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.cframe import (
-    base_motion_to_c, c_frame_into, c_to_base, c_velocities_into, dot6, ee_wrench_to_c_into,
-    joint_velocity_product_into,
+    base_motion_to_c, c_to_base, dot6, ee_wrench_to_c_into,
+    joint_velocity_product_into, tree_state,
 )
-from coopdyn.algorithms.kinematics import world_frames_into
 
 
 @jit
@@ -83,27 +82,6 @@ def rnea_sweep(bodies, arms, system, S, mass, h, Ib, v, v0, a, a0, ee_p, pb, ee_
             else:
                 f[p, k] += f[i, k]
     return f0
-
-
-@jit
-def tree_state(bodies, arms, system, q, qd, Rb, pb, Vb):
-    """Frames and ``C`` quantities of the tree: ``(Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v)``."""
-    n = bodies.shape[0]
-    m = arms.shape[0]
-    Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    ee_R = np.empty((m, 3, 3))
-    ee_p = np.empty((m, 3))
-    world_frames_into(bodies, arms, q, Rb, pb, Rw, pw, ee_R, ee_p)
-    S = np.empty((n, 6))
-    mass = np.empty(n + 1)
-    h = np.empty((n + 1, 3))
-    Ib = np.empty((n + 1, 3, 3))
-    c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib)
-    v0 = base_motion_to_c(Rb, Vb)
-    v = np.empty((n, 6))
-    c_velocities_into(bodies, S, v0, qd, v)
-    return Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v
 
 
 @jit

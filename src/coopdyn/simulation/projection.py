@@ -18,7 +18,7 @@ from coopdyn.algorithms.closure import (
 from coopdyn.algorithms.dense import cholesky_solve
 from coopdyn.algorithms.cframe import ee_twists_c_into
 from coopdyn.algorithms.kinematics import forward_kinematics
-from coopdyn.algorithms.rnea import tree_state
+from coopdyn.algorithms.cframe import tree_state
 from coopdyn.spatial.rotation import quat_to_rotation, rotation_to_quat
 
 PROJECTION_SKIPPED = 0
