@@ -40,7 +40,7 @@ class _Packed(tuple):
     __slots__ = ()
 
     def __new__(cls, out: np.ndarray, n: int, m: int):
-        out.flags.writeable = False
+        out.setflags(write=False)
         return tuple.__new__(cls, (out, n, m))
 
     def __repr__(self) -> str:
@@ -227,7 +227,7 @@ class ForwardDynamicsBatch(tuple):
     __slots__ = ()
 
     def __new__(cls, out: np.ndarray, n: int, m: int):
-        out.flags.writeable = False
+        out.setflags(write=False)
         return tuple.__new__(cls, (out, n, m))
 
     @property

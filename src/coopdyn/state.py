@@ -131,16 +131,20 @@ def check_state(system, state: State) -> None:
         raise ValueError("State.base_twist must be zero for a fixed-base system")
 
 
+_F64 = np.dtype(np.float64)
+
+
 def check_vector(name: str, value, size: int, *, finite: bool = True) -> np.ndarray:
     """Boundary check of an input vector: float64, shape (size,), finite.
 
     ``finite=False`` leaves the NaN check to a kernel that reports it (the fast paths).
     """
-    a = value if type(value) is np.ndarray and value.dtype == np.float64 else \
+    a = value if type(value) is np.ndarray and value.dtype is _F64 else \
         np.ascontiguousarray(value, dtype=np.float64)
     if a.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got {a.shape}")
-    if not (a.flags.c_contiguous and a.flags.writeable):   # kernels take writeable C arrays
+    flags = a.flags
+    if not (flags.c_contiguous and flags.writeable):       # kernels take writeable C arrays
         a = np.array(a, dtype=np.float64, order="C")
     if finite and not np.isfinite(a).all():
         raise ValueError(f"{name} contains NaN or infinite values")
