@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from coopdyn.spatial import homogeneous, quat_to_rotation
+from coopdyn.spatial.linalg3 import all_finite
 
 _UNIT_QUATERNION_TOLERANCE = 1e-6
 
@@ -100,7 +102,7 @@ class State:
         return cls(base_position=x[0:3], base_quaternion=quat, base_twist=x[7:13],
                    q=x[13:13 + n], qd=x[13 + n:])
 
-    @property
+    @functools.cached_property
     def arrays(self):
         """``(p_b, quat_b, V_b, q, q̇)`` as writeable views of the kernels' buffer (internal:
         read-only and writeable arrays are distinct types to the compiler; one set is kept)."""
@@ -111,7 +113,7 @@ class State:
     @property
     def base_rotation(self) -> np.ndarray:
         """(3, 3) base → world rotation."""
-        return quat_to_rotation.py_func(self.base_quaternion)
+        return quat_to_rotation(self._buffer[3:7])       # compiled; the buffer's type
 
     @property
     def base_pose(self) -> np.ndarray:
@@ -146,6 +148,6 @@ def check_vector(name: str, value, size: int, *, finite: bool = True) -> np.ndar
     flags = a.flags
     if not (flags.c_contiguous and flags.writeable):       # kernels take writeable C arrays
         a = np.array(a, dtype=np.float64, order="C")
-    if finite and not np.isfinite(a).all():
+    if finite and not all_finite(a):
         raise ValueError(f"{name} contains NaN or infinite values")
     return a

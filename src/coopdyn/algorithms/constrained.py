@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit, jit_inline
+from coopdyn._jit import jit
 from coopdyn.algorithms.aba import (
     aba_inward, aba_outward, base_factor, base_response, true_base_acceleration,
 )
@@ -39,7 +39,7 @@ from coopdyn.algorithms.payload import (
     grasp_offsets_into, payload_bias, payload_pose, payload_twist, payload_world_inertia,
 )
 from coopdyn.algorithms.cframe import tree_state
-from coopdyn.spatial.linalg3 import copy_into, zero_fill
+from coopdyn.spatial.linalg3 import all_finite, copy_into, zero_fill
 
 STATUS_OK = 0
 STATUS_SINGULAR_MASS = 1
@@ -225,15 +225,6 @@ def constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd
 def forward_layout(n, m):
     """Sizes of the packed forward-dynamics output: ``[base_acc 6, qdd n, payload_acc 6, ee_f 6m, status]``."""
     return 6 + n + 6 + 6 * m + 1
-
-
-@jit_inline
-def all_finite(x):
-    """True when every entry of the 1-D array ``x`` is finite."""
-    for k in range(x.shape[0]):
-        if not np.isfinite(x[k]):
-            return False
-    return True
 
 
 @jit

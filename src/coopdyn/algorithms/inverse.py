@@ -27,13 +27,13 @@ from coopdyn.algorithms.cframe import (
     base_motion_to_c, c_to_base, dot6, ee_accelerations_c_into, ee_twists_c_into,
     ee_wrench_to_c_into, tree_state,
 )
-from coopdyn.algorithms.constrained import STATUS_NONFINITE, all_finite, payload_terms
+from coopdyn.algorithms.constrained import STATUS_NONFINITE, payload_terms
 from coopdyn.algorithms.dense import cholesky_solve
 from coopdyn.algorithms.distribution import distribute
 from coopdyn.algorithms.kinematics import base_rotation
 from coopdyn.algorithms.rnea import accelerations_into, rnea_sweep, shifted_base_acceleration
 from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_matrix_into
-from coopdyn.spatial.linalg3 import zero_fill
+from coopdyn.spatial.linalg3 import all_finite, zero_fill
 
 
 @jit

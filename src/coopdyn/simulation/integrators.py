@@ -12,12 +12,11 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.algorithms.constrained import (
-    STATUS_OK, STATUS_REDUNDANT, all_finite, closed_chain_forward,
-)
 from coopdyn.algorithms.baumgarte import baumgarte_rhs
+from coopdyn.algorithms.constrained import STATUS_OK, STATUS_REDUNDANT, closed_chain_forward
 from coopdyn.algorithms.kinematics import base_rotation
 from coopdyn.simulation.profile import profile_value
+from coopdyn.spatial.linalg3 import all_finite
 from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
 
 OK = 0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 from coopdyn._jit import jit_inline
 
 
@@ -59,3 +61,12 @@ def copy_into(src, dst):
     d = dst.reshape(-1)
     for k in range(s.shape[0]):
         d[k] = s[k]
+
+
+@jit_inline
+def all_finite(x):
+    """True when every entry of the 1-D array ``x`` is finite."""
+    for k in range(x.shape[0]):
+        if not np.isfinite(x[k]):
+            return False
+    return True
