@@ -298,3 +298,44 @@ def test_a_real_sigint_during_compiled_steps_keeps_the_trajectory(tmp_path):
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.split() == ["interrupted", "True", "True"]
+
+
+def _joint_damper(n, gain):
+    """A joint damper and a small base torque: ``tau = −gain q̇``, ``[n; f] = [0.2 e_z; 0]``."""
+    def law(t, x):
+        tau = -gain * x[13 + n:13 + 2 * n]
+        fb = np.zeros(6)
+        fb[2] = 0.2
+        return tau, fb
+    return law
+
+
+def test_a_compiled_controller_runs_inside_the_compiled_loop():
+    import numba
+    system, state = _moving_example(seed=3)
+    law = _joint_damper(system.n_joints, 4.0)
+    compiled = numba.njit(law)
+    python = lambda t, s: law(t, s.vector)                             # noqa: E731
+    for period in (None, 5e-3):
+        a = cd.simulate(system, state, duration=0.3, dt=1e-3, controller=compiled,
+                        control_period=period)
+        b = cd.simulate(system, state, duration=0.3, dt=1e-3, controller=python,
+                        control_period=period)
+        assert a.ok and b.ok and len(a) == len(b) == 301
+        assert a.meta["controller"] == "law"
+        for name in ("q", "qd", "tau", "base_wrench", "ee_wrenches", "momentum"):
+            assert_rel(getattr(a, name), getattr(b, name), rtol=1e-12, what=name)
+        assert np.abs(a.tau[1:]).max() > 0.0 and np.abs(a.base_wrench[:, 2] - 0.2).max() == 0.0
+
+
+def test_a_compiled_controller_of_the_wrong_size_is_refused():
+    import numba
+    system, state = _moving_example()
+    bad = numba.njit(lambda t, x: (np.zeros(3), np.zeros(6)))
+    with pytest.raises(ValueError, match="expected \\(14,\\) and \\(6,\\)"):
+        cd.simulate(system, state, duration=0.01, dt=1e-3, controller=bad)
+    # right size at t = 0, wrong later: the run stops with the diagnostic and keeps its rows
+    n = system.n_joints
+    late = numba.njit(lambda t, x: (np.zeros(n if t < 0.0045 else n + 1), np.zeros(6)))
+    tr = cd.simulate(system, state, duration=0.02, dt=1e-3, controller=late)
+    assert tr.status == "controller" and "wrong size" in tr.message and len(tr) == 5

@@ -24,3 +24,12 @@ more than the helper's own arithmetic."""
 jit_parallel = numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy",
                           fastmath=_MATH)
 """Decorator for the batch kernels that spread independent states over the cores."""
+
+jit_uncached = numba.njit(nogil=True, error_model="numpy", fastmath=_MATH)
+"""Decorator for kernels specialised on a user's compiled function (a Numba dispatcher
+argument): compiled once per process and per function, not cached on disk."""
+
+
+def is_compiled(function) -> bool:
+    """True for a Numba ``@njit`` function, which compiled kernels can call."""
+    return isinstance(function, numba.core.registry.CPUDispatcher)

@@ -11,9 +11,11 @@ from __future__ import annotations
 import time
 from typing import Callable
 
+import numba
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from coopdyn._jit import is_compiled
 from coopdyn.algorithms.constrained import STATUS_OK
 from coopdyn.dynamics import forward_dynamics
 from coopdyn.kinematics import forward_kinematics
@@ -99,7 +101,11 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
     controller : ``(t, state) -> (tau (n,), base_wrench (6,) or None)``, called every
         ``control_period`` seconds (default: every step ``dt``) and held in between, as a
         digital controller is. None: zero torques. Between controller calls the steps run
-        compiled.
+        compiled. A Numba ``@njit`` controller is called as ``(t, x) -> (tau, base_wrench)``
+        with ``x`` (13 + 2n,) the packed state ``[p_b, quat_b, V_b, q, q̇]`` (as
+        :attr:`State.vector`), and with RK4 the whole loop, controller included, stays compiled
+        (about 2× faster per step than a Python controller called every step; compiling the
+        loop for a new controller takes a few seconds once per process).
     base_wrench : thruster wrench ``[n; f]`` on the base, base frame: None, a (6,) constant,
         a :class:`WrenchProfile` (evaluated at the RK4 stage times), or a callable ``t → (6,)``
         (held over each control period). Summed with the controller's. Ignored for a fixed base.
@@ -158,9 +164,15 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
     meta = dict(system=system.name, method=method, dt=dt, duration=duration, steps=n_steps,
                 control_period=every * dt if controller is not None else None,
                 projection=projection, baumgarte=[kp, kd],
-                controller=type(controller).__name__ if controller is not None else None,
+                controller=_controller_name(controller),
                 wall_time=time.perf_counter() - wall)
     return _trajectory(system, run, dt, save_every, controller, meta)
+
+
+def _controller_name(controller) -> str | None:
+    if controller is None:
+        return None
+    return controller.py_func.__name__ if is_compiled(controller) else type(controller).__name__
 
 
 def _interrupted(err: BaseException) -> bool:
@@ -186,7 +198,8 @@ def _command(controller, t, x, n, wfun):
     if controller is None:
         tau, fb = np.zeros(n), np.zeros(6)
     else:
-        tau, fb = _controller_output(controller, t, unpack_state(x, n), n)
+        arg = x.copy() if is_compiled(controller) else unpack_state(x, n)
+        tau, fb = _controller_output(controller, t, arg, n)
     if wfun is not None:
         fb = fb + np.asarray(wfun(t), dtype=np.float64).reshape(6)
     return tau, fb
@@ -197,6 +210,9 @@ def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progres
     """Control periods of ``every`` steps: one command each, the steps compiled in between."""
     m = system.model
     wt, wv, wmode, wfun = profile
+    if is_compiled(controller) and method == "rk4" and wfun is None:
+        return _compiled_loop(system, run, x, dt, n_steps, every, controller, profile, opts,
+                              progress)
     k = 0
     while k < n_steps:
         steps = min(every, n_steps - k)
@@ -211,6 +227,36 @@ def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progres
         else:
             rows, status, x = _adaptive_run(system, run, x, k, dt, steps, tau, fb, profile, opts,
                                             method, rtol, atol)
+        run.rows = k + rows
+        if status != _int.OK:
+            run.status = status
+            return x
+        k += steps
+        if progress is not None:
+            progress(k / n_steps)
+    return x
+
+
+def _compiled_loop(system, run, x, dt, n_steps, every, controller, profile, opts, progress):
+    """A compiled controller: the whole loop compiled, in chunks of whole control periods."""
+    m = system.model
+    wt, wv, wmode, _ = profile
+    _command(controller, 0.0, x, m.n_joints, None)          # its outputs checked once, here
+    chunk = every * max(1, CHUNK // every)
+    k = 0
+    while k < n_steps:
+        steps = min(chunk, n_steps - k)
+        sl = slice(k, k + steps)
+        try:
+            rows, status, x = _int.rk4_run_controlled(
+                controller, every, m.bodies, m.arms, m.system, x, k * dt, dt, steps, wt, wv,
+                wmode, opts["kp"], opts["kd"], opts["project"], opts["proj_tol"],
+                opts["fail_tol"], opts["allow_redundant"], run.X[sl], run.XD[sl], run.AO[sl],
+                run.FE[sl], run.FB[sl], run.TAU[sl])
+        except numba.core.errors.TypingError as err:
+            raise TypeError("a compiled controller must be f(t, x) -> (tau (n,), base_wrench (6,)) "
+                            f"of float64 arrays; Numba could not call it: {str(err).splitlines()[0]}"
+                            ) from None
         run.rows = k + rows
         if status != _int.OK:
             run.status = status
@@ -276,6 +322,7 @@ _MESSAGES = {
     _int.CLOSURE: "the closure could not be restored after the step from t = {t:.6g} s",
     _int.SINGULAR: "the constraint became singular at t = {t:.6g} s (an arm lost rank at its "
                    "grasp, or the joint-space inertia is singular)",
+    _int.CONTROLLER: "the compiled controller returned arrays of the wrong size at t = {t:.6g} s",
 }
 
 

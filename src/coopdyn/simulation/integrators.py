@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit, jit_uncached
 from coopdyn.algorithms.baumgarte import baumgarte_rhs
 from coopdyn.algorithms.constrained import STATUS_OK, STATUS_REDUNDANT, closed_chain_forward
 from coopdyn.algorithms.kinematics import base_rotation
@@ -23,7 +23,8 @@ OK = 0
 NAN = 1
 CLOSURE = 2
 SINGULAR = 3
-STATUS_NAMES = ("ok", "nan", "closure", "singular")
+CONTROLLER = 4
+STATUS_NAMES = ("ok", "nan", "closure", "singular", "controller")
 NONFINITE_INPUT = -1  # derivative status: the state or the inputs held NaN or inf
 _NO_EXTRA = np.zeros(0)
 
@@ -129,6 +130,42 @@ def rk4_run(bodies, arms, system, x, t0, dt, n_steps, tau, fb_extra, wtimes, wva
         AO[k] = a_o
         FE[k] = f_e
         FB[k] = fb
+        if status != OK:
+            return k + 1, status, x
+        x = x_next
+    return n_steps, OK, x
+
+
+@jit_uncached
+def rk4_run_controlled(controller, every, bodies, arms, system, x, t0, dt, n_steps, wtimes,
+                       wvalues, wmode, kp, kd, project, proj_tol, fail_tol, allow_redundant, X,
+                       XD, AO, FE, FB, TAU):
+    """:func:`rk4_run` with a compiled controller ``(t, x) -> (tau (n,), base_wrench (6,))``
+    called every ``every`` steps (from step 0) and held in between; ``TAU`` records ``tau``.
+
+    Status ``CONTROLLER`` when the controller returns arrays of the wrong size.
+    """
+    n = bodies.shape[0]
+    tau = np.zeros(n)
+    fb = np.zeros(6)
+    for k in range(n_steps):
+        if k % every == 0:
+            tau_c, fb_c = controller(t0 + k * dt, x.copy())     # a copy: x stays ours
+            if tau_c.shape[0] != n or fb_c.shape[0] != 6:
+                return k, CONTROLLER, x
+            for i in range(n):
+                tau[i] = tau_c[i]
+            for i in range(6):
+                fb[i] = fb_c[i]
+        x_next, status, k1, a_o, f_e, f0 = rk4_step(bodies, arms, system, x, t0 + k * dt, dt, tau,
+                                                    fb, wtimes, wvalues, wmode, kp, kd, project,
+                                                    proj_tol, fail_tol, allow_redundant)
+        X[k] = x
+        XD[k] = k1
+        AO[k] = a_o
+        FE[k] = f_e
+        FB[k] = f0
+        TAU[k] = tau
         if status != OK:
             return k + 1, status, x
         x = x_next

@@ -34,7 +34,8 @@ class Trajectory:
     ``ee_wrenches``: their component in the null space of the grasp map ``Wᵀ`` (it does not
     move the payload; see :mod:`coopdyn.dynamics`), same frames. payload_reference : (T, 4, 4) the controller's desired payload pose, or
     NaN where there is none.
-    status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``, ``"closure"``, ``"singular"``).
+    status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``, ``"closure"``, ``"singular"``,
+    ``"controller"``: a compiled controller returned arrays of the wrong size).
     message : a one-line diagnostic when ``status != "ok"``.
     meta : free-form run information (system name, integrator, step, ...), JSON-serialisable.
     """
