@@ -207,64 +207,61 @@ def _command(controller, t, x, n, wfun):
 
 def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progress, method,
           rtol, atol):
-    """Control periods of ``every`` steps: one command each, the steps compiled in between."""
+    """Chunks of whole control periods: a Python controller is called once per period with
+    the steps compiled in between; a compiled one runs inside the compiled loop."""
+    inside = is_compiled(controller) and method == "rk4" and profile[3] is None
+    if inside:
+        _command(controller, 0.0, x, system.model.n_joints, None)   # outputs checked once, here
+    span = every * max(1, CHUNK // every) if inside else every
+    advance = _compiled_chunk if inside else _held_chunk
+    k = 0
+    while k < n_steps:
+        steps = min(span, n_steps - k)
+        rows, status, x = advance(system, run, x, k, dt, steps, every, controller, profile, opts,
+                                  method, rtol, atol)
+        run.rows = k + rows
+        if status != _int.OK:
+            run.status = status
+            return x
+        k += steps
+        if progress is not None:
+            progress(k / n_steps)
+    return x
+
+
+def _held_chunk(system, run, x, k, dt, steps, every, controller, profile, opts, method, rtol,
+                atol):
+    """One control period: the command at its start, held over ``steps`` steps."""
     m = system.model
     wt, wv, wmode, wfun = profile
-    if is_compiled(controller) and method == "rk4" and wfun is None:
-        return _compiled_loop(system, run, x, dt, n_steps, every, controller, profile, opts,
-                              progress)
-    k = 0
-    while k < n_steps:
-        steps = min(every, n_steps - k)
-        tau, fb = _command(controller, k * dt, x, m.n_joints, wfun)
-        sl = slice(k, k + steps)
-        run.TAU[sl] = tau
-        if method == "rk4":
-            rows, status, x = _int.rk4_run(
-                m.bodies, m.arms, m.system, x, k * dt, dt, steps, tau, fb, wt, wv, wmode,
-                opts["kp"], opts["kd"], opts["project"], opts["proj_tol"], opts["fail_tol"],
-                opts["allow_redundant"], run.X[sl], run.XD[sl], run.AO[sl], run.FE[sl], run.FB[sl])
-        else:
-            rows, status, x = _adaptive_run(system, run, x, k, dt, steps, tau, fb, profile, opts,
-                                            method, rtol, atol)
-        run.rows = k + rows
-        if status != _int.OK:
-            run.status = status
-            return x
-        k += steps
-        if progress is not None:
-            progress(k / n_steps)
-    return x
+    tau, fb = _command(controller, k * dt, x, m.n_joints, wfun)
+    sl = slice(k, k + steps)
+    run.TAU[sl] = tau
+    if method != "rk4":
+        return _adaptive_run(system, run, x, k, dt, steps, tau, fb, profile, opts, method, rtol,
+                             atol)
+    return _int.rk4_run(
+        m.bodies, m.arms, m.system, x, k * dt, dt, steps, tau, fb, wt, wv, wmode, opts["kp"],
+        opts["kd"], opts["project"], opts["proj_tol"], opts["fail_tol"], opts["allow_redundant"],
+        run.X[sl], run.XD[sl], run.AO[sl], run.FE[sl], run.FB[sl])
 
 
-def _compiled_loop(system, run, x, dt, n_steps, every, controller, profile, opts, progress):
-    """A compiled controller: the whole loop compiled, in chunks of whole control periods."""
+def _compiled_chunk(system, run, x, k, dt, steps, every, controller, profile, opts, method, rtol,
+                    atol):
+    """``steps`` RK4 steps with the compiled controller called inside the compiled loop."""
     m = system.model
     wt, wv, wmode, _ = profile
-    _command(controller, 0.0, x, m.n_joints, None)          # its outputs checked once, here
-    chunk = every * max(1, CHUNK // every)
-    k = 0
-    while k < n_steps:
-        steps = min(chunk, n_steps - k)
-        sl = slice(k, k + steps)
-        try:
-            rows, status, x = _int.rk4_run_controlled(
-                controller, every, m.bodies, m.arms, m.system, x, k * dt, dt, steps, wt, wv,
-                wmode, opts["kp"], opts["kd"], opts["project"], opts["proj_tol"],
-                opts["fail_tol"], opts["allow_redundant"], run.X[sl], run.XD[sl], run.AO[sl],
-                run.FE[sl], run.FB[sl], run.TAU[sl])
-        except numba.core.errors.TypingError as err:
-            raise TypeError("a compiled controller must be f(t, x) -> (tau (n,), base_wrench (6,)) "
-                            f"of float64 arrays; Numba could not call it: {str(err).splitlines()[0]}"
-                            ) from None
-        run.rows = k + rows
-        if status != _int.OK:
-            run.status = status
-            return x
-        k += steps
-        if progress is not None:
-            progress(k / n_steps)
-    return x
+    sl = slice(k, k + steps)
+    try:
+        return _int.rk4_run_controlled(
+            controller, every, m.bodies, m.arms, m.system, x, k * dt, dt, steps, wt, wv, wmode,
+            opts["kp"], opts["kd"], opts["project"], opts["proj_tol"], opts["fail_tol"],
+            opts["allow_redundant"], run.X[sl], run.XD[sl], run.AO[sl], run.FE[sl], run.FB[sl],
+            run.TAU[sl])
+    except numba.core.errors.TypingError as err:
+        raise TypeError("a compiled controller must be f(t, x) -> (tau (n,), base_wrench (6,)) "
+                        f"of float64 arrays; Numba could not call it: {str(err).splitlines()[0]}"
+                        ) from None
 
 
 def _adaptive_run(system, run, x, k0, dt, steps, tau, fb, profile, opts, method, rtol, atol):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit, jit_uncached
+from coopdyn._jit import jit, jit_inline, jit_uncached
 from coopdyn.algorithms.baumgarte import baumgarte_rhs
 from coopdyn.algorithms.constrained import STATUS_OK, STATUS_REDUNDANT, closed_chain_forward
 from coopdyn.algorithms.kinematics import base_rotation
@@ -112,6 +112,16 @@ def rk4_step(bodies, arms, system, x, t, dt, tau, fb_extra, wtimes, wvalues, wmo
     return x_next, OK, k1, a_o, f_e, f0
 
 
+@jit_inline
+def record_into(k, x, xd, a_o, f_e, fb, X, XD, AO, FE, FB):
+    """Row ``k`` of the run's records: state, its derivative, payload acc, EE and base wrenches."""
+    X[k] = x
+    XD[k] = xd
+    AO[k] = a_o
+    FE[k] = f_e
+    FB[k] = fb
+
+
 @jit
 def rk4_run(bodies, arms, system, x, t0, dt, n_steps, tau, fb_extra, wtimes, wvalues, wmode, kp,
             kd, project, proj_tol, fail_tol, allow_redundant, X, XD, AO, FE, FB):
@@ -125,11 +135,7 @@ def rk4_run(bodies, arms, system, x, t0, dt, n_steps, tau, fb_extra, wtimes, wva
         x_next, status, k1, a_o, f_e, fb = rk4_step(bodies, arms, system, x, t0 + k * dt, dt, tau,
                                                     fb_extra, wtimes, wvalues, wmode, kp, kd,
                                                     project, proj_tol, fail_tol, allow_redundant)
-        X[k] = x
-        XD[k] = k1
-        AO[k] = a_o
-        FE[k] = f_e
-        FB[k] = fb
+        record_into(k, x, k1, a_o, f_e, fb, X, XD, AO, FE, FB)
         if status != OK:
             return k + 1, status, x
         x = x_next
@@ -160,11 +166,7 @@ def rk4_run_controlled(controller, every, bodies, arms, system, x, t0, dt, n_ste
         x_next, status, k1, a_o, f_e, f0 = rk4_step(bodies, arms, system, x, t0 + k * dt, dt, tau,
                                                     fb, wtimes, wvalues, wmode, kp, kd, project,
                                                     proj_tol, fail_tol, allow_redundant)
-        X[k] = x
-        XD[k] = k1
-        AO[k] = a_o
-        FE[k] = f_e
-        FB[k] = f0
+        record_into(k, x, k1, a_o, f_e, f0, X, XD, AO, FE, FB)
         TAU[k] = tau
         if status != OK:
             return k + 1, status, x
