@@ -340,6 +340,9 @@ def forces_figure(system, trajectory) -> Figure:
             ax.set(title=title, ylabel=ylabel)
             legend(ax)
         axes[1, 0].axhline(0.0, color="#777777", lw=0.9)
+        n_int = _norm(internal[:, :, :3])
+        if n_int.size and np.nanmax(n_int) <= 1e-9 * max(1.0, float(np.nanmax(np.abs(ee)))):
+            axes[1, 1].set_title("internal moment: rounding only")
         return finish_figure(fig, axes, system, trajectory,
                              "end-effector wrenches [n; f] (world frame)")
 
