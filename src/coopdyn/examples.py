@@ -8,30 +8,13 @@
 
 from __future__ import annotations
 
-from importlib import resources
-from pathlib import Path
-
+from coopdyn.io.packaged import PackagedFiles
 from coopdyn.model import System, load_system
 
-_PACKAGE = "coopdyn.model.examples"
-
-
-def directory() -> Path:
-    """The folder holding the example model files."""
-    return Path(str(resources.files(_PACKAGE)))
-
-
-def names() -> tuple[str, ...]:
-    """Names of the shipped example systems."""
-    return tuple(sorted(p.stem for p in directory().glob("*.yaml")))
-
-
-def path(name: str) -> Path:
-    """Path of example ``name``'s model file."""
-    p = directory() / f"{name}.yaml"
-    if not p.exists():
-        raise KeyError(f"no example system {name!r}; examples are {list(names())}")
-    return p
+_FILES = PackagedFiles("coopdyn.model.examples", "example system", "examples")
+directory = _FILES.directory    # the folder holding the example model files
+names = _FILES.names            # names of the shipped example systems
+path = _FILES.path              # path of an example's model file
 
 
 def load(name: str = "dual_arm_servicer") -> System:

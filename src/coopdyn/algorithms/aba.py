@@ -13,32 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit, jit_inline
+from coopdyn._jit import jit
 from coopdyn.algorithms.cframe import (
     base_motion_to_c, c_to_base, dot6, ee_wrench_to_c_into, joint_velocity_product_into,
     tree_state,
 )
 from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
-from coopdyn.spatial.inertia import rigid_inertia_matrix_into
+from coopdyn.spatial.inertia import rigid_bias_add_into, rigid_inertia_matrix_into
 from coopdyn.spatial.linalg3 import zero_fill
-
-
-@jit_inline
-def rigid_bias_into(m, h, Ib, v, out):
-    """``out = v ×* (I v)`` for the rigid inertia ``(m, h, Ī)``: ``I v = [Ī ω + h × u; m u − h × ω]``."""
-    w0, w1, w2, u0, u1, u2 = v[0], v[1], v[2], v[3], v[4], v[5]
-    L0 = Ib[0, 0] * w0 + Ib[0, 1] * w1 + Ib[0, 2] * w2 + h[1] * u2 - h[2] * u1
-    L1 = Ib[1, 0] * w0 + Ib[1, 1] * w1 + Ib[1, 2] * w2 + h[2] * u0 - h[0] * u2
-    L2 = Ib[2, 0] * w0 + Ib[2, 1] * w1 + Ib[2, 2] * w2 + h[0] * u1 - h[1] * u0
-    p0 = m * u0 - (h[1] * w2 - h[2] * w1)
-    p1 = m * u1 - (h[2] * w0 - h[0] * w2)
-    p2 = m * u2 - (h[0] * w1 - h[1] * w0)
-    out[0] = w1 * L2 - w2 * L1 + u1 * p2 - u2 * p1
-    out[1] = w2 * L0 - w0 * L2 + u2 * p0 - u0 * p2
-    out[2] = w0 * L1 - w1 * L0 + u0 * p1 - u1 * p0
-    out[3] = w1 * p2 - w2 * p1
-    out[4] = w2 * p0 - w0 * p2
-    out[5] = w0 * p1 - w1 * p0
 
 
 @jit
@@ -57,14 +39,15 @@ def aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, fb_c, ee_p,
     for i in range(n):
         joint_velocity_product_into(v[i], S[i], qd[i], c[i])
         rigid_inertia_matrix_into(mass[i], h[i], Ib[i], IA[i])
-        rigid_bias_into(mass[i], h[i], Ib[i], v[i], pA[i])
+        zero_fill(pA[i])
+        rigid_bias_add_into(mass[i], h[i], Ib[i], v[i], pA[i])
     for j in range(ee_f.shape[0]):                         # f_ext = −f_e on each tip
         ee_wrench_to_c_into(ee_p, pb, ee_f, j, 1.0, pA[arms[j].last])
     zero_fill(IA0)
     zero_fill(pA0)
     if not s.fixed_base:
         rigid_inertia_matrix_into(mass[n], h[n], Ib[n], IA0)
-        rigid_bias_into(mass[n], h[n], Ib[n], v0, pA0)
+        rigid_bias_add_into(mass[n], h[n], Ib[n], v0, pA0)
         for k in range(6):
             pA0[k] -= fb_c[k]
     for i in range(n - 1, -1, -1):

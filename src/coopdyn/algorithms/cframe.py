@@ -20,7 +20,7 @@ import numpy as np
 from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.kinematics import world_frames_into
 from coopdyn.model.compiled import REVOLUTE
-from coopdyn.spatial.linalg3 import zero_fill
+from coopdyn.spatial.linalg3 import matmul3_into, zero_fill
 
 
 @jit_inline
@@ -37,9 +37,7 @@ def rotate_inertia_into(m, h_b, Ib_b, R, p, h, Ib, T):
     h[0] = y0 + m * p0
     h[1] = y1 + m * p1
     h[2] = y2 + m * p2
-    for i in range(3):
-        for k in range(3):
-            T[i, k] = R[i, 0] * Ib_b[0, k] + R[i, 1] * Ib_b[1, k] + R[i, 2] * Ib_b[2, k]
+    matmul3_into(R, Ib_b, T)
     diag = m * (p0 * p0 + p1 * p1 + p2 * p2) + 2.0 * (p0 * y0 + p1 * y1 + p2 * y2)
     mp0, mp1, mp2 = m * p0 + y0, m * p1 + y1, m * p2 + y2   # m p + y, so m p pᵀ + y pᵀ = (m p + y) pᵀ
     # the outer terms: m p pᵀ + p yᵀ + y pᵀ = (m p + y) pᵀ + p yᵀ

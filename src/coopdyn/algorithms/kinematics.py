@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit, jit_inline
-from coopdyn.spatial.linalg3 import zero_fill
+from coopdyn.spatial.linalg3 import matmul3_into, zero_fill
 from coopdyn.spatial.motion import motion_transform_into
 from coopdyn.spatial.rotation import quat_to_rotation
 from coopdyn.model.compiled import REVOLUTE
@@ -83,9 +83,8 @@ def ee_poses_into(arms, Rw, pw, ee_R, ee_p):
         R = Rw[a.last]
         T = a.tool_R
         t = a.tool_p
+        matmul3_into(R, T, ee_R[j])
         for i in range(3):
-            for k in range(3):
-                ee_R[j, i, k] = R[i, 0] * T[0, k] + R[i, 1] * T[1, k] + R[i, 2] * T[2, k]
             ee_p[j, i] = pw[a.last, i] + R[i, 0] * t[0] + R[i, 1] * t[1] + R[i, 2] * t[2]
 
 

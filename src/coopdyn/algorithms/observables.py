@@ -21,6 +21,7 @@ from coopdyn.algorithms.payload import (
     closure_errors_into, payload_pose, payload_twist, payload_world_inertia,
 )
 from coopdyn.spatial.inertia import rigid_inertia_apply_into
+from coopdyn.spatial.linalg3 import matmul3_abt_into
 
 
 @jit
@@ -57,10 +58,7 @@ def poses_state(bodies, arms, system, x):
     links = np.empty((n, 4, 4))
     R = np.empty((3, 3))
     for i in range(n):
-        L = bodies[i].link_R
-        for a in range(3):
-            for b in range(3):
-                R[a, b] = Rw[i, a, 0] * L[b, 0] + Rw[i, a, 1] * L[b, 1] + Rw[i, a, 2] * L[b, 2]
+        matmul3_abt_into(Rw[i], bodies[i].link_R, R)
         _pose_into(R, pw[i], links[i])
     ees = np.empty((m, 4, 4))
     for j in range(m):

@@ -10,8 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.spatial.linalg3 import zero_fill
-from coopdyn.spatial.linalg3 import matvec3_add_into
+from coopdyn.spatial.linalg3 import matmul3_abt_into, matmul3_into, matvec3_add_into, zero_fill
 from coopdyn.spatial.rotation import so3_log
 
 
@@ -23,9 +22,7 @@ def payload_pose(arms, ee_R, ee_p):
     Re = ee_R[0]
     R_o = np.empty((3, 3))
     p_o = np.empty(3)
-    for i in range(3):
-        for k in range(3):
-            R_o[i, k] = Re[i, 0] * G[k, 0] + Re[i, 1] * G[k, 1] + Re[i, 2] * G[k, 2]
+    matmul3_abt_into(Re, G, R_o)
     for i in range(3):
         p_o[i] = ee_p[0, i] - (R_o[i, 0] * t[0] + R_o[i, 1] * t[1] + R_o[i, 2] * t[2])
     return R_o, p_o
@@ -71,12 +68,8 @@ def closure_errors_into(arms, ee_R, ee_p, R_o, p_o, out):
         G = arms[j].grasp_R
         t = arms[j].grasp_p
         Re = ee_R[j]
-        for a in range(3):
-            for b in range(3):
-                Rg[a, b] = R_o[a, 0] * G[0, b] + R_o[a, 1] * G[1, b] + R_o[a, 2] * G[2, b]
-        for a in range(3):
-            for b in range(3):
-                M[a, b] = Rg[a, 0] * Re[b, 0] + Rg[a, 1] * Re[b, 1] + Rg[a, 2] * Re[b, 2]
+        matmul3_into(R_o, G, Rg)
+        matmul3_abt_into(Rg, Re, M)
         w = so3_log(M)
         for a in range(3):
             out[j, a] = w[a]
@@ -102,12 +95,8 @@ def payload_world_inertia(system, R_o):
     I = system[0].payload_inertia
     T = np.empty((3, 3))
     out = np.empty((3, 3))
-    for i in range(3):
-        for k in range(3):
-            T[i, k] = R_o[i, 0] * I[0, k] + R_o[i, 1] * I[1, k] + R_o[i, 2] * I[2, k]
-    for i in range(3):
-        for k in range(3):
-            out[i, k] = T[i, 0] * R_o[k, 0] + T[i, 1] * R_o[k, 1] + T[i, 2] * R_o[k, 2]
+    matmul3_into(R_o, I, T)
+    matmul3_abt_into(T, R_o, out)
     return out
 
 

@@ -15,6 +15,7 @@ from coopdyn.algorithms.cframe import (
     base_motion_to_c, c_to_base, dot6, ee_wrench_to_c_into,
     joint_velocity_product_into, tree_state,
 )
+from coopdyn.spatial.inertia import rigid_bias_add_into, rigid_inertia_apply_into
 
 
 @jit
@@ -40,25 +41,8 @@ def accelerations_into(bodies, S, v, a0, qd, qdd, a):
 @jit_inline
 def rigid_body_force_into(m, h, Ibar, v, a, out):
     """``out = I a + v ×* I v`` (RBDA eq. 5.9) for the inertia ``(m, h, Ī)`` at ``v``, ``a``."""
-    w0, w1, w2, u0, u1, u2 = v[0], v[1], v[2], v[3], v[4], v[5]
-    # I v = [Ī ω + h × u; m u − h × ω]
-    Lx = Ibar[0, 0] * w0 + Ibar[0, 1] * w1 + Ibar[0, 2] * w2 + h[1] * u2 - h[2] * u1
-    Ly = Ibar[1, 0] * w0 + Ibar[1, 1] * w1 + Ibar[1, 2] * w2 + h[2] * u0 - h[0] * u2
-    Lz = Ibar[2, 0] * w0 + Ibar[2, 1] * w1 + Ibar[2, 2] * w2 + h[0] * u1 - h[1] * u0
-    px = m * u0 - (h[1] * w2 - h[2] * w1)
-    py = m * u1 - (h[2] * w0 - h[0] * w2)
-    pz = m * u2 - (h[0] * w1 - h[1] * w0)
-    a0, a1, a2, b0, b1, b2 = a[0], a[1], a[2], a[3], a[4], a[5]
-    # I a, plus v ×* (I v) = [ω × L + u × p; ω × p]
-    out[0] = (Ibar[0, 0] * a0 + Ibar[0, 1] * a1 + Ibar[0, 2] * a2 + h[1] * b2 - h[2] * b1
-              + w1 * Lz - w2 * Ly + u1 * pz - u2 * py)
-    out[1] = (Ibar[1, 0] * a0 + Ibar[1, 1] * a1 + Ibar[1, 2] * a2 + h[2] * b0 - h[0] * b2
-              + w2 * Lx - w0 * Lz + u2 * px - u0 * pz)
-    out[2] = (Ibar[2, 0] * a0 + Ibar[2, 1] * a1 + Ibar[2, 2] * a2 + h[0] * b1 - h[1] * b0
-              + w0 * Ly - w1 * Lx + u0 * py - u1 * px)
-    out[3] = m * b0 - (h[1] * a2 - h[2] * a1) + w1 * pz - w2 * py
-    out[4] = m * b1 - (h[2] * a0 - h[0] * a2) + w2 * px - w0 * pz
-    out[5] = m * b2 - (h[0] * a1 - h[1] * a0) + w0 * py - w1 * px
+    rigid_inertia_apply_into(m, h, Ibar, a, out)
+    rigid_bias_add_into(m, h, Ibar, v, out)
 
 
 @jit

@@ -14,29 +14,15 @@ outputs (docs/scenarios.md). The model files themselves live in
 
 from __future__ import annotations
 
-from importlib import resources
-from pathlib import Path
+from coopdyn.io.packaged import PackagedFiles
 
 DEFAULT = "servicer_transfer"
 """The scenario ``coopdyn run`` runs without an argument."""
 
-
-def directory() -> Path:
-    """The folder holding the example scenario files."""
-    return Path(str(resources.files(__name__)))
-
-
-def names() -> tuple[str, ...]:
-    """Names of the shipped scenarios (file stems), sorted."""
-    return tuple(sorted(p.stem for p in directory().glob("*.yaml")))
-
-
-def path(name: str) -> Path:
-    """Path of scenario ``name``'s file."""
-    p = directory() / f"{name}.yaml"
-    if not p.is_file():
-        raise KeyError(f"no example scenario {name!r}; scenarios are {list(names())}")
-    return p
+_FILES = PackagedFiles(__name__, "example scenario", "scenarios")
+directory = _FILES.directory    # the folder holding the example scenario files
+names = _FILES.names            # names of the shipped scenarios (file stems), sorted
+path = _FILES.path              # path of a scenario's file
 
 
 __all__ = ["DEFAULT", "directory", "names", "path"]

@@ -55,6 +55,25 @@ def rigid_inertia_apply_into(m, h, Ibar, v, out):
     out[5] = m * u2 - (h[0] * w1 - h[1] * w0)
 
 
+@jit_inline
+def rigid_bias_add_into(m, h, Ibar, v, out):
+    """``out += v ×* (I v)`` (RBDA eq. 5.9's velocity term) for the inertia ``(m, h, Ī)``:
+    with ``I v = [L; p]``, ``v ×* [L; p] = [ω × L + v_o × p; ω × p]``."""
+    w0, w1, w2, u0, u1, u2 = v[0], v[1], v[2], v[3], v[4], v[5]
+    L0 = Ibar[0, 0] * w0 + Ibar[0, 1] * w1 + Ibar[0, 2] * w2 + h[1] * u2 - h[2] * u1
+    L1 = Ibar[1, 0] * w0 + Ibar[1, 1] * w1 + Ibar[1, 2] * w2 + h[2] * u0 - h[0] * u2
+    L2 = Ibar[2, 0] * w0 + Ibar[2, 1] * w1 + Ibar[2, 2] * w2 + h[0] * u1 - h[1] * u0
+    p0 = m * u0 - (h[1] * w2 - h[2] * w1)
+    p1 = m * u1 - (h[2] * w0 - h[0] * w2)
+    p2 = m * u2 - (h[0] * w1 - h[1] * w0)
+    out[0] += w1 * L2 - w2 * L1 + u1 * p2 - u2 * p1
+    out[1] += w2 * L0 - w0 * L2 + u2 * p0 - u0 * p2
+    out[2] += w0 * L1 - w1 * L0 + u0 * p1 - u1 * p0
+    out[3] += w1 * p2 - w2 * p1
+    out[4] += w2 * p0 - w0 * p2
+    out[5] += w0 * p1 - w1 * p0
+
+
 @jit
 def rigid_inertia_apply(m, h, Ibar, v):
     """``I v`` (6,): momentum of the inertia ``(m, h, Ī)`` moving with ``v`` (6,)."""

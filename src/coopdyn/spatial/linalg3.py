@@ -24,6 +24,14 @@ def matmul3_transpose_into(A, B, out):
 
 
 @jit_inline
+def matmul3_abt_into(A, B, out):
+    """``out = A Bᵀ`` for 3×3 matrices (``out`` must not alias ``A`` or ``B``)."""
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
+
+
+@jit_inline
 def matvec3_add_into(A, x, scale, out):
     """``out += scale · A x`` for a 3×3 ``A`` and 3-vector ``x``."""
     for i in range(3):
