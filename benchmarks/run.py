@@ -12,9 +12,8 @@ configuration with random closure-consistent rates and random joint torques.
 Timing: ``timeit`` with the garbage collector left *enabled* (nothing is disabled), a
 warm-up first, then ``repeat`` rounds of ``number`` calls each (``number`` chosen so a
 round lasts at least ``min_time``); the tables give the best round and the median round,
-per call. Ratios are coopdyn time / peer time, both best-of. coopdyn functions that do not
-exist yet print "n/a (not implemented yet)". Before timing, each pair is checked to compute
-the same thing (the "agreement" table); no time is asserted anywhere.
+per call. Ratios are coopdyn time / peer time, both best-of. Before timing, each pair is
+checked to compute the same thing (the "agreement" table); no time is asserted anywhere.
 """
 
 from __future__ import annotations
@@ -51,28 +50,8 @@ from benchmarks.peers import (  # noqa: E402
 )
 from benchmarks.systems import arm_sweep, closed_state, joint_sweep  # noqa: E402
 
-NA = "n/a (not implemented yet)"
 TITLE = "# coopdyn benchmarks: coopdyn vs Pinocchio and MuJoCo"
 TARGET_HEADER = "| benchmark | coopdyn | peer | peer time | ratio | target | met |"
-
-
-class NotAvailable(Exception):
-    """A coopdyn function is missing or raises NotImplementedError."""
-
-
-def api(name: str):
-    """The planned public coopdyn function ``name``, wrapped so that absence or
-    NotImplementedError becomes :class:`NotAvailable`."""
-    fn = getattr(cd, name, None)
-    if fn is None:
-        raise NotAvailable(NA)
-
-    def call(*args, **kwargs):
-        try:
-            return fn(*args, **kwargs)
-        except NotImplementedError as err:
-            raise NotAvailable(NA) from err
-    return call
 
 
 # -- timing -------------------------------------------------------------------------------
@@ -117,7 +96,7 @@ def _calibrate(fn, s: Settings):
 def measure_group(fns: dict, s: Settings, per: dict | None = None) -> dict:
     """Time several callables with their rounds *interleaved* (round-robin), so a burst of
     load on a shared machine hits them alike. Returns, per key, a :class:`Timing` or the
-    reason there is none (a string: not implemented, or the error). ``per[key]`` divides
+    reason there is none (a string: the error). ``per[key]`` divides
     the result (calls inside one call, e.g. a batch size)."""
     per = per or {}
     prepared, results = {}, {}
@@ -125,8 +104,6 @@ def measure_group(fns: dict, s: Settings, per: dict | None = None) -> dict:
         try:
             timer, number, t = _calibrate(fn, s)
             prepared[key] = (timer, number, [t])
-        except NotAvailable as err:
-            results[key] = str(err)
         except Exception as err:  # report, do not fail the whole run
             results[key] = f"error: {type(err).__name__}: {err}"
     for _ in range(max(s.repeat - 1, 1)):
@@ -259,16 +236,14 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
     # forward dynamics
     fd = None
     try:
-        fd = api("forward_dynamics")(system, state, tau)
+        fd = cd.forward_dynamics(system, state, tau)
         agreement.append(["forward_dynamics qdd vs constraintDynamics",
                           f"{rel(fd.qdd, qdd_pin):.1e} rel."])
         agreement.append(["forward_dynamics base_acc vs constraintDynamics",
                           f"{rel(fd.base_acc, base_acc_pin):.1e} rel."])
-    except NotAvailable:
-        pass
     except Exception as err:
         agreement.append(["forward_dynamics", f"error: {type(err).__name__}: {err}"])
-    g = measure_group({"fd": lambda: api("forward_dynamics")(system, state, tau),
+    g = measure_group({"fd": lambda: cd.forward_dynamics(system, state, tau),
                        "cd": peer.forward}, s)
     t_fd, t_cd = g["fd"], g["cd"]
     r = ratio(t_fd, t_cd)
@@ -279,20 +254,17 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
     if fd is not None:
         qdd = np.asarray(fd.qdd)
         try:
-            idr = api("inverse_dynamics")(system, state, qdd)
-            back = api("forward_dynamics")(system, state, idr.tau)
+            idr = cd.inverse_dynamics(system, state, qdd)
+            back = cd.forward_dynamics(system, state, idr.tau)
             agreement.append(["forward_dynamics(inverse_dynamics(qdd).tau).qdd vs qdd",
                               f"{rel(back.qdd, qdd):.1e} rel."])
-        except NotAvailable:
-            pass
         except Exception as err:
             agreement.append(["inverse_dynamics", f"error: {type(err).__name__}: {err}"])
-        g = measure_group({"id": lambda: api("inverse_dynamics")(system, state, qdd),
+        g = measure_group({"id": lambda: cd.inverse_dynamics(system, state, qdd),
                            "rnea": tree.rnea}, s)
         t_id, t_rnea = g["id"], g["rnea"]
     else:
-        t_id = (NA if not hasattr(cd, "inverse_dynamics")
-                else "n/a (needs forward_dynamics for a consistent qdd)")
+        t_id = "n/a (needs forward_dynamics for a consistent qdd)"
         t_rnea = measure(tree.rnea, s)
     r = ratio(t_id, t_rnea)
     rows.append(["inverse_dynamics", fmt_time(t_id), "Pinocchio rnea (tree, no closure)",
@@ -305,13 +277,11 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
     steps = 1000
     traj = None
     try:
-        traj = api("simulate")(system, state, duration=1.0, dt=1e-3, method="rk4")
-    except NotAvailable:
-        pass
+        traj = cd.simulate(system, state, duration=1.0, dt=1e-3, method="rk4")
     except Exception as err:
         agreement.append(["simulate", f"error: {type(err).__name__}: {err}"])
     g = measure_group({
-        "sim": lambda: api("simulate")(system, state, duration=1.0, dt=1e-3, method="rk4"),
+        "sim": lambda: cd.simulate(system, state, duration=1.0, dt=1e-3, method="rk4"),
         "mj": lambda: mj_sim.simulate(1.0),
         "mj_rec": lambda: mj_sim.simulate_recorded(1.0),
         "rk4": lambda: pin_sim.rk4(1.0, 1e-3)}, s)
@@ -364,15 +334,13 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
             arrays["q"], arrays["qd"], arrays["tau"])
     A_pin = batch_loop(peer, Q, V, T)
     try:
-        out = api("forward_dynamics_batch")(*args)
+        out = cd.forward_dynamics_batch(*args)
         nb = peer.ref.nb
         agreement.append([f"forward_dynamics_batch qdd vs Pinocchio loop ({s.batch_n} states)",
                           f"{rel(out.qdd, A_pin[:, nb:nb + system.n_joints]):.1e} rel."])
-    except NotAvailable:
-        pass
     except Exception as err:
         agreement.append(["forward_dynamics_batch", f"error: {type(err).__name__}: {err}"])
-    g = measure_group({"batch": lambda: api("forward_dynamics_batch")(*args),
+    g = measure_group({"batch": lambda: cd.forward_dynamics_batch(*args),
                        "loop": lambda: batch_loop(peer, Q, V, T)}, s,
                       {"batch": s.batch_n, "loop": s.batch_n})
     t_batch, t_loop = g["batch"], g["loop"]
@@ -414,11 +382,8 @@ def section_kinematics(system, state, peer, s: Settings):
     }
     for name, fn in calls.items():
         pin_name, pin_fn = peers[name]
-        if hasattr(cd, name):
-            g = measure_group({"c": fn, "p": pin_fn}, s)
-            t_c, t_p = g["c"], g["p"]
-        else:
-            t_c, t_p = NA, measure(pin_fn, s)
+        g = measure_group({"c": fn, "p": pin_fn}, s)
+        t_c, t_p = g["c"], g["p"]
         rows.append([name, fmt_time(t_c), pin_name, fmt_time(t_p), fmt_ratio(ratio(t_c, t_p))])
     return rows
 
@@ -433,18 +398,16 @@ def section_tree(system, state, tau, peer: PinocchioConstrained, s: Settings, ag
     def check(name, fn):
         try:
             fn()
-        except NotAvailable:
-            pass
         except Exception as err:
             agreement.append([name, f"error: {type(err).__name__}: {err}"])
 
     def rnea_check():
-        tau_c = api("rnea")(system, state, qdd, base_acc)[1]
+        tau_c = cd.rnea(system, state, qdd, base_acc)[1]
         agreement.append(["rnea tau (tree) vs Pinocchio rnea",
                           f"{rel(tau_c, tree.rnea()[nb:]):.1e} rel."])
 
     def aba_check():
-        qdd_c = api("aba")(system, state, tau)[1]
+        qdd_c = cd.aba(system, state, tau)[1]
         agreement.append(["aba qdd (tree) vs Pinocchio aba",
                           f"{rel(qdd_c, tree.aba()[nb:]):.1e} rel."])
 
@@ -452,9 +415,9 @@ def section_tree(system, state, tau, peer: PinocchioConstrained, s: Settings, ag
     check("aba", aba_check)
     rows = []
     for name, call, pin_name, pin_fn in [
-        ("rnea", lambda: api("rnea")(system, state, qdd, base_acc), "rnea", tree.rnea),
-        ("aba", lambda: api("aba")(system, state, tau), "aba", tree.aba),
-        ("mass_matrix", lambda: api("mass_matrix")(system, state), "crba (upper triangle)",
+        ("rnea", lambda: cd.rnea(system, state, qdd, base_acc), "rnea", tree.rnea),
+        ("aba", lambda: cd.aba(system, state, tau), "aba", tree.aba),
+        ("mass_matrix", lambda: cd.mass_matrix(system, state), "crba (upper triangle)",
          lambda: pin.crba(model, data, tree.q)),
     ]:
         g = measure_group({"c": call, "p": pin_fn}, s)
@@ -474,7 +437,7 @@ def section_scaling(s: Settings):
             tau = np.random.default_rng(2).normal(size=system.n_joints)
             peer = PinocchioConstrained.build(system, state, tau)
             fns[(kind, size, "c")] = (lambda sy=system, st=state, t=tau:
-                                      api("forward_dynamics")(sy, st, t))
+                                      cd.forward_dynamics(sy, st, t))
             fns[(kind, size, "p")] = peer.forward
     times = measure_group(fns, s)
     tables, summaries = {}, {}
@@ -509,14 +472,8 @@ _STARTUP_CHILD = textwrap.dedent("""
     system = cd.examples.load()
     state = cd.close_chain(system, cd.State.at_rest(system))
     t2 = time.perf_counter()
-    out = {"import": t1 - t0, "load_close": t2 - t1, "first_call": None}
-    fd = getattr(cd, "forward_dynamics", None)
-    if fd is not None:
-        try:
-            fd(system, state, np.zeros(system.n_joints))
-            out["first_call"] = time.perf_counter() - t2
-        except NotImplementedError:
-            pass
+    cd.forward_dynamics(system, state, np.zeros(system.n_joints))
+    out = {"import": t1 - t0, "load_close": t2 - t1, "first_call": time.perf_counter() - t2}
     print("STARTUP " + json.dumps(out))
 """)
 
@@ -545,13 +502,9 @@ def section_startup(s: Settings):
             rows.append([label, f"error: {r['error']}", "", "", "", f"{r['wall']:.2f} s",
                          target, "n/a"])
             return
-        if r["first_call"] is None:
-            total, verdict = NA, "n/a"
-            first = NA
-        else:
-            t = r["import"] + r["load_close"] + r["first_call"]
-            total, first = f"{t:.2f} s", f"{r['first_call']:.2f} s"
-            verdict = "yes" if t <= float(target.split()[1]) else "NO"
+        t = r["import"] + r["load_close"] + r["first_call"]
+        total, first = f"{t:.2f} s", f"{r['first_call']:.2f} s"
+        verdict = "yes" if t <= float(target.split()[1]) else "NO"
         rows.append([label, f"{r['import']:.2f} s", f"{r['load_close']:.2f} s", first, total,
                      f"{r['wall']:.2f} s", target, verdict])
 
