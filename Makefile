@@ -3,15 +3,17 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 PIP    := $(BIN)/python -m pip install --quiet --disable-pip-version-check -c constraints.txt
-export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
 
 .PHONY: demo test bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
+# the install step compiles every kernel into Numba's on-disk cache (__pycache__ beside the
+# sources), as a compiled library's build would: later runs only load it
 $(VENV)/.installed: $(BIN)/python pyproject.toml constraints.txt
 	$(PIP) -e .
+	$(BIN)/coopdyn compile
 	touch $@
 
 $(VENV)/.installed-test: $(VENV)/.installed
@@ -32,4 +34,5 @@ bench: $(VENV)/.installed-bench
 	$(BIN)/python benchmarks/run.py
 
 clean:
-	rm -rf $(VENV) .numba_cache .pytest_cache .hypothesis
+	rm -rf $(VENV) .pytest_cache .hypothesis
+	find src -name '*.nbi' -delete -o -name '*.nbc' -delete

@@ -1,4 +1,4 @@
-"""The command line: run, check, info; scenario files, their errors, the results folder.
+"""The command line: run, check, compile, info; scenario files, their errors, the results folder.
 
 Runs are short (``--duration``): the point is that every path works and every file is
 written, not the physics (tests/test_simulation.py covers that).
@@ -23,6 +23,7 @@ from typer.testing import CliRunner
 
 import coopdyn as cd
 from coopdyn import scenarios
+from coopdyn.cli import compile as compile_jobs
 from coopdyn.cli.app import EXIT_FAULT, EXIT_INPUT, EXIT_INTERRUPTED, app
 from coopdyn.cli.controllers import waypoint_path
 from coopdyn.cli.run import run_scenario
@@ -70,6 +71,27 @@ def test_help_and_version():
     assert "Exit codes" in r.stdout
     r = invoke("--version")
     assert r.exit_code == 0 and r.stdout.strip() == f"coopdyn {cd.__version__}"
+
+
+# -- compile --------------------------------------------------------------------------------
+def test_compile_runs_every_job_and_reports_it():
+    r = invoke("compile", "--jobs", "1")
+    assert r.exit_code == 0, r.output
+    assert all(f"{job.__name__} " in r.stdout for job in compile_jobs.JOBS)
+
+
+def test_compile_calls_every_public_kernel_function():
+    """A public function the install-time compile never calls would JIT on first use."""
+    import inspect
+
+    import coopdyn.dynamics
+    import coopdyn.kinematics
+
+    public = {name for name in cd.__all__ if inspect.isfunction(getattr(cd, name))
+              and getattr(cd, name).__module__ in ("coopdyn.kinematics", "coopdyn.dynamics")}
+    called = set(compile_jobs.api_kinematics.__code__.co_names) | set(
+        compile_jobs.api_dynamics.__code__.co_names)
+    assert public and public <= called, sorted(public - called)
 
 
 # -- every shipped scenario -----------------------------------------------------------------

@@ -8,12 +8,9 @@ import numpy as np
 from coopdyn._jit import jit_parallel
 from coopdyn.algorithms.constrained import forward_state_into
 
-_NO_EXTRA = np.zeros(0)
-
-
 @jit_parallel
 def forward_batch(bodies, arms, system, X, TAU, FB, OUT):
     """Row ``k`` of ``OUT`` ← :func:`~coopdyn.algorithms.constrained.forward_state_into` of state
     ``X[k]`` (13 + 2n,), torques ``TAU[k]`` (n,) and base wrench ``FB[k]`` (6,)."""
     for k in numba.prange(X.shape[0]):
-        forward_state_into(bodies, arms, system, X[k], TAU[k], FB[k], _NO_EXTRA, OUT[k])
+        forward_state_into(bodies, arms, system, X[k], TAU[k], FB[k], np.empty(0), OUT[k])

@@ -46,7 +46,6 @@ STATUS_SINGULAR_MASS = 1
 STATUS_REDUNDANT = 2  # over-constrained grasps: least-norm constraint wrenches
 STATUS_NONFINITE = 3  # NaN or infinite inputs
 
-_NO_WRENCHES = np.zeros((0, 6))
 
 
 @jit
@@ -288,7 +287,7 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     zero_fill(out)
     # 1. open chain
     aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
-               base_motion_to_c(Rb, base_wrench), ee_p, pb, _NO_WRENCHES, IA, pA, c, U, D, u,
+               base_motion_to_c(Rb, base_wrench), ee_p, pb, np.empty((0, 6)), IA, pA, c, U, D, u,
                IA0, pA0)
     if not base_factor(system, IA0, L0):
         out[-1] = STATUS_SINGULAR_MASS

@@ -1,4 +1,4 @@
-"""The ``coopdyn`` command line: ``run``, ``check`` and ``info`` (Typer, Rich).
+"""The ``coopdyn`` command line: ``run``, ``check``, ``compile`` and ``info`` (Typer, Rich).
 
 Exit codes:
 
@@ -14,6 +14,7 @@ Exit codes:
 from __future__ import annotations
 
 import sys
+import time
 import traceback
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
@@ -168,6 +169,24 @@ def check(file: Annotated[Path, typer.Argument(help="A model or scenario file (Y
         if report.problem is not None:
             raise report.problem
         stdout().print(f"ok: {file} is a valid {report.kind}", style="bold green", markup=False)
+
+
+# -- compile -----------------------------------------------------------------------------
+@app.command("compile")
+def compile_(jobs: Annotated[Optional[int], typer.Option(
+                 "--jobs", "-j", min=1, help="Worker processes [default: one per core].",
+                 show_default=False)] = None,
+             debug: DebugOption = False) -> None:
+    """Compile every kernel into the on-disk cache now (make does this once at install)."""
+    with guarded(debug):
+        from coopdyn.cli.compile import compile_kernels
+
+        start = time.perf_counter()
+        with stderr().status("compiling the kernels (a minute or two on an empty cache)"):
+            timings = compile_kernels(jobs)
+        parts = ", ".join(f"{name} {seconds:.1f} s" for name, seconds in timings)
+        stdout().print(f"kernels cached in {time.perf_counter() - start:.1f} s ({parts})",
+                       markup=False, soft_wrap=True)
 
 
 # -- info --------------------------------------------------------------------------------

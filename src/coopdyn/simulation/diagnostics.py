@@ -14,8 +14,6 @@ from coopdyn.algorithms.distribution import internal_part
 from coopdyn.algorithms.observables import momentum_state, poses_state
 from coopdyn.algorithms.payload import grasp_offsets_into
 
-_NO_XI = np.zeros((0, 6))
-
 
 @jit
 def row_diagnostics(bodies, arms, system, X, FE, pose, twist, P, T, closure, internal):
@@ -25,7 +23,7 @@ def row_diagnostics(bodies, arms, system, X, FE, pose, twist, P, T, closure, int
     offsets = np.empty((m, 3))
     for k in range(X.shape[0]):
         base, links, ees, payload, err = poses_state(bodies, arms, system, X[k])
-        Pk, Tk, Vo = momentum_state(bodies, arms, system, X[k], _NO_XI)
+        Pk, Tk, Vo = momentum_state(bodies, arms, system, X[k], np.empty((0, 6)))
         for a in range(4):
             for b in range(4):
                 pose[k, a, b] = payload[a, b]

@@ -65,8 +65,9 @@ def _controller_output(controller, t, state, n):
     out = controller(t, state)
     if not (isinstance(out, tuple) and len(out) == 2):
         raise TypeError("a controller must return (tau, base_wrench)")
-    tau = np.ascontiguousarray(out[0], dtype=np.float64)
-    fb = np.zeros(6) if out[1] is None else np.ascontiguousarray(out[1], dtype=np.float64)
+    # fresh writeable copies: a read-only array is another type to the compiled loop
+    tau = np.array(out[0], dtype=np.float64, order="C")
+    fb = np.zeros(6) if out[1] is None else np.array(out[1], dtype=np.float64, order="C")
     if tau.shape != (n,) or fb.shape != (6,):
         raise ValueError(f"controller returned tau {tau.shape} and base_wrench {fb.shape}; "
                          f"expected ({n},) and (6,)")

@@ -26,7 +26,6 @@ SINGULAR = 3
 CONTROLLER = 4
 STATUS_NAMES = ("ok", "nan", "closure", "singular", "controller")
 NONFINITE_INPUT = -1  # derivative status: the state or the inputs held NaN or inf
-_NO_EXTRA = np.zeros(0)
 
 
 @jit
@@ -43,7 +42,7 @@ def derivative(bodies, arms, system, x, tau, base_wrench, kp, kd):
         return np.full_like(x, np.nan), np.zeros(6), np.zeros((arms.shape[0], 6)), NONFINITE_INPUT
     pb, quat, Vb, q, qd = unpack(x, n)
     Rb = base_rotation(quat)
-    extra = _NO_EXTRA
+    extra = np.empty(0)               # not a global: those are read-only to Numba
     if (kp != 0.0 or kd != 0.0) and system[0].has_payload:
         extra = baumgarte_rhs(bodies, arms, system, x, kp, kd)
     ab, qdd, a_o, f_e, status = closed_chain_forward(bodies, arms, system, q, qd, Rb,

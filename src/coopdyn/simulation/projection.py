@@ -76,7 +76,7 @@ def project_state(bodies, arms, system, x, tol, fail_tol):
     e, Rw, pw, ee_p = closure_residual(bodies, arms, q, Rb, pb)
     if np.max(np.abs(e)) > tol:
         Winv = _metric_inverse(bodies, arms, system, q, Rb, pb)
-        q, Rb, pb, err, it = close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, 20)
+        q, Rb, pb, err, it = close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, np.int64(20))  # not a literal: one compiled variant
         if not err <= fail_tol:
             return y, PROJECTION_FAILED
         y[0:3] = pb
