@@ -154,9 +154,15 @@ def momentum_state(bodies, arms, system, x, xi):
 
     Also returns the kinetic energy (J) and the payload twist (6,) ``[ω; v_com]``.
     """
-    n = bodies.shape[0]
-    s = system[0]
     Rb, pb, Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = c_state(bodies, arms, system, x, xi)
+    return momentum_c(arms, system, pb, ee_R, ee_p, mass, h, Ib, v0, v)
+
+
+@jit
+def momentum_c(arms, system, pb, ee_R, ee_p, mass, h, Ib, v0, v):
+    """:func:`momentum_state` from the ``C`` quantities of :func:`c_state`: ``(P, T, V_o)``."""
+    n = v.shape[0]
+    s = system[0]
     P = np.zeros(6)
     f = np.empty(6)
     T = 0.0
