@@ -494,6 +494,17 @@ def _startup_once(cache_dir: str | None) -> dict:
     return out
 
 
+def _compile_once(cache_dir: str) -> str:
+    """``coopdyn compile`` into ``cache_dir`` (what ``make`` runs at install): its wall time."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
+    t = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "coopdyn", "compile"], capture_output=True,
+                          text=True, env=env, timeout=1800)
+    if proc.returncode != 0:
+        return f"failed: {(proc.stderr.strip().splitlines() or ['no output'])[-1]}"
+    return f"{time.perf_counter() - t:.0f} s on {os.cpu_count()} cores"
+
+
 def section_startup(s: Settings):
     rows = []
 
@@ -510,8 +521,13 @@ def section_startup(s: Settings):
 
     if s.startup == "full":
         with tempfile.TemporaryDirectory(prefix="coopdyn-numba-") as cache:
-            row("cold Numba cache (fresh NUMBA_CACHE_DIR)", _startup_once(cache), "≤ 5 s")
+            row("empty Numba cache: pure JIT (fresh NUMBA_CACHE_DIR)", _startup_once(cache),
+                "≤ 5 s")
             row("warm Numba cache (same dir, second run)", _startup_once(cache), "≤ 1 s")
+        with tempfile.TemporaryDirectory(prefix="coopdyn-numba-") as cache:
+            build = _compile_once(cache)
+            row(f"fresh environment as `make` builds it (its install step ran `coopdyn compile`: "
+                f"{build})", _startup_once(cache), "≤ 5 s")
     else:
         row("warm (current NUMBA_CACHE_DIR; --quick skips the cold run)",
             _startup_once(os.environ.get("NUMBA_CACHE_DIR")), "≤ 1 s")

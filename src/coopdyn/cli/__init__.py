@@ -1,4 +1,4 @@
-"""The ``coopdyn`` command line: ``run`` a scenario, ``check`` a file, ``info``.
+"""The ``coopdyn`` command line: ``run`` a scenario, ``check`` a file, ``compile`` the kernels, ``info``.
 
 One concern per module:
 
@@ -8,7 +8,8 @@ One concern per module:
 - :mod:`~coopdyn.cli.controllers`: the controller block and the payload path → objects;
 - :mod:`~coopdyn.cli.run`: running a scenario and writing its results folder;
 - :mod:`~coopdyn.cli.summary`: the summary table and ``summary.json``;
-- :mod:`~coopdyn.cli.check`: the report of ``coopdyn check``.
+- :mod:`~coopdyn.cli.check`: the report of ``coopdyn check``;
+- :mod:`~coopdyn.cli.compile`: ``coopdyn compile``, the kernel cache built ahead of use.
 
 The schema of scenario files is documented in docs/scenarios.md.
 """
