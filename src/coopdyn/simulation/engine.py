@@ -13,7 +13,6 @@ from typing import Callable
 
 import numba
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from coopdyn._jit import is_compiled
 from coopdyn.algorithms.constrained import STATUS_OK
@@ -279,6 +278,7 @@ def _adaptive_run(system, run, x, k0, dt, steps, tau, fb, profile, opts, method,
 
 def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol):
     """One output interval with scipy's error-controlled integrator, then projection."""
+    from scipy.integrate import solve_ivp   # imported on first use: a quarter second saved at import
     m = system.model
     wt, wv, wmode, _ = profile
     kp, kd = opts["kp"], opts["kd"]
