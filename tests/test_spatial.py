@@ -113,3 +113,22 @@ def test_pose_error_is_zero_at_target_and_inverse(seed, p):
     T = sp.homogeneous(rotation(seed), p)
     np.testing.assert_allclose(sp.pose_error(T, T), np.zeros(6), atol=1e-14)
     np.testing.assert_allclose(sp.pose_inverse(T) @ T, np.eye(4), atol=1e-13)
+
+
+def test_python_face_takes_lists_tuples_and_ints():
+    """Array-likes become float64 arrays: one compiled variant, no reflected lists."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        T = sp.homogeneous(np.eye(3), [0, 0.5, 1])          # a mixed int/float list
+        np.testing.assert_array_equal(T[:3, 3], [0.0, 0.5, 1.0])
+        np.testing.assert_array_equal(sp.skew((1, 2, 3)), sp.skew(np.array([1.0, 2.0, 3.0])))
+        R = sp.axis_angle_rotation([0, 0, 1], 1)
+        np.testing.assert_allclose(R, sp.so3_exp(np.array([0.0, 0.0, 1.0])), atol=1e-15)
+        strided = np.arange(6.0)[::2]
+        np.testing.assert_array_equal(sp.skew(strided), sp.skew(strided.copy()))
+    for kernel in (sp.skew.kernel, sp.homogeneous.kernel, sp.axis_angle_rotation.kernel):
+        assert not any("list" in str(sig) or "int" in str(sig) or "UniTuple" in str(sig)
+                       for sig in kernel.signatures), kernel.signatures
+    assert sp.homogeneous.py_func(np.eye(3), np.ones(3))[0, 3] == 1.0

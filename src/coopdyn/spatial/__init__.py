@@ -9,8 +9,16 @@ coordinates of frame A into frame B and ``r`` is B's origin in A coordinates, so
 maps motion vectors from A to B and ``Xᵀ`` maps force vectors from B to A.
 
 Every function is a small pure function, compiled with Numba so that the kernels in
-:mod:`coopdyn.algorithms` can call it; each is also callable from Python.
+:mod:`coopdyn.algorithms` can call it (from the submodules). The names exported here are
+their Python faces: lists, tuples, integers and read-only or strided arrays are turned
+into float64 arrays first, so ``homogeneous(R, [0, 0, 1])`` works and every kernel keeps
+one compiled variant. ``f.kernel`` is the compiled function, ``f.py_func`` its plain-Python
+body (no compilation).
 """
+
+import functools
+
+import numpy as np
 
 from coopdyn.spatial.rotation import (
     axis_angle_rotation,
@@ -47,6 +55,32 @@ from coopdyn.spatial.pose import (
     se3_exp,
 )
 
+
+
+def _argument(value):
+    """A kernel argument: float64 C-contiguous writeable arrays pass as they are."""
+    if isinstance(value, np.ndarray):
+        flags = value.flags
+        if value.dtype == np.float64 and flags.c_contiguous and flags.writeable:
+            return value
+        return np.array(value, dtype=np.float64, order="C")
+    if isinstance(value, (list, tuple)):
+        return np.array(value, dtype=np.float64)
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def _python_face(kernel):
+    @functools.wraps(kernel)
+    def call(*args):
+        return kernel(*map(_argument, args))
+
+    call.kernel = kernel
+    call.py_func = kernel.py_func
+    return call
+
+
 __all__ = [
     "axis_angle_rotation",
     "cross_force",
@@ -75,3 +109,7 @@ __all__ = [
     "spatial_inertia_parameters",
     "xmat",
 ]
+
+for _name in __all__:
+    globals()[_name] = _python_face(globals()[_name])
+del _name
