@@ -339,3 +339,31 @@ def test_a_compiled_controller_of_the_wrong_size_is_refused():
     late = numba.njit(lambda t, x: (np.zeros(n if t < 0.0045 else n + 1), np.zeros(6)))
     tr = cd.simulate(system, state, duration=0.02, dt=1e-3, controller=late)
     assert tr.status == "controller" and "wrong size" in tr.message and len(tr) == 5
+
+
+@pytest.mark.parametrize("name", ["dual_arm_servicer", "three_arm_servicer", "single_arm_servicer",
+                                  "fixed_dual_arm"])
+def test_trajectory_diagnostics_equal_the_api_at_each_saved_state(name):
+    """The per-row diagnostics (computed after the run, in one kernel) are the public
+    functions' values at the saved states: payload pose and twist, closure error,
+    momentum, kinetic energy and the internal part of the recorded EE wrenches."""
+    system = cd.examples.load(name)
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    rng = np.random.default_rng(3)
+    state = cd.project_velocity(system, state.replace(qd=rng.normal(size=system.n_joints) * 0.2))
+    if not system.fixed_base:
+        state = state.replace(base_twist=cd.base_twist_from_momentum(system, state))
+    tr = cd.simulate(system, state, duration=0.05, dt=1e-3, save_every=10)
+    assert tr.ok
+    for k, s in enumerate(_states(tr)):
+        kin = cd.forward_kinematics(system, s)
+        assert_rel(tr.closure_error[k], kin.closure_error, 1e-12)
+        assert_rel(tr.momentum[k], cd.momentum(system, s), 1e-12)
+        assert_rel(tr.kinetic_energy[k], cd.kinetic_energy(system, s), 1e-12)
+        if system.has_payload:
+            assert_rel(tr.payload_pose[k], kin.payload_pose, 1e-12)
+            assert_rel(tr.payload_twist[k], cd.payload_twist(system, s), 1e-12)
+            assert_rel(tr.internal_wrenches[k],
+                       cd.internal_wrenches(system, s, tr.ee_wrenches[k]), 1e-12)
+        else:
+            assert_rel(tr.payload_pose[k], np.eye(4), 0.0)
