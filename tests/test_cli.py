@@ -94,6 +94,27 @@ def test_compile_calls_every_public_kernel_function():
     assert public and public <= called, sorted(public - called)
 
 
+def test_a_compile_on_first_use_is_announced_once():
+    import numba
+    from rich.console import Console
+
+    from coopdyn.cli.app import compile_notice
+
+    @numba.njit
+    def fresh(x):
+        return 2 * x
+
+    console = Console(record=True, width=200)
+    with compile_notice(console):
+        fresh(1.0)
+        fresh(1)                         # a second compile: no second line
+    assert console.export_text().count("compiling kernels on first use") == 1
+    console = Console(record=True, width=200)
+    with compile_notice(console):
+        fresh(2.0)                       # compiled already: nothing to say
+    assert console.export_text() == ""
+
+
 # -- every shipped scenario -----------------------------------------------------------------
 def test_the_shipped_scenarios():
     assert scenarios.DEFAULT in scenarios.names()

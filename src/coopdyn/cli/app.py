@@ -48,6 +48,28 @@ def stderr() -> Console:
 
 
 @contextmanager
+def compile_notice(console: Console) -> Iterator[None]:
+    """Say so, once, when a kernel is missing from the on-disk cache and compiles now."""
+    from numba.core import event
+
+    class Notice(event.Listener):
+        told = False
+
+        def on_start(self, ev) -> None:
+            if not self.told:
+                self.told = True
+                console.print("compiling kernels on first use (a minute or two, once; "
+                              "`coopdyn compile` does it ahead of time)", style="dim",
+                              markup=False, soft_wrap=True)
+
+        def on_end(self, ev) -> None:
+            pass
+
+    with event.install_listener("numba:compile", Notice()):
+        yield
+
+
+@contextmanager
 def guarded(debug: bool) -> Iterator[None]:
     """Turn every error into one line on stderr and an exit code (``--debug``: traceback too)."""
     from coopdyn.model.errors import ModelError
@@ -123,7 +145,7 @@ def run(scenario: Annotated[Optional[str], typer.Argument(
         progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
         debug: DebugOption = False) -> None:
     """Simulate a scenario, print its summary and write its results folder."""
-    with guarded(debug):
+    with guarded(debug), compile_notice(stderr()):
         from coopdyn.cli.run import simulate_scenario, write_results
         from coopdyn.cli.scenario import load_scenario
         from coopdyn.cli.summary import status_line, table
@@ -161,7 +183,7 @@ def check(file: Annotated[Path, typer.Argument(help="A model or scenario file (Y
                                                show_default=False)],
           debug: DebugOption = False) -> None:
     """Validate a model or scenario file and summarise it (exit 2 on any problem)."""
-    with guarded(debug):
+    with guarded(debug), compile_notice(stderr()):
         from coopdyn.cli.check import check_file, render
 
         report = check_file(file)
