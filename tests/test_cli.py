@@ -84,9 +84,6 @@ def test_compile_calls_every_public_kernel_function():
     """A public function the install-time compile never calls would JIT on first use."""
     import inspect
 
-    import coopdyn.dynamics
-    import coopdyn.kinematics
-
     public = {name for name in cd.__all__ if inspect.isfunction(getattr(cd, name))
               and getattr(cd, name).__module__ in ("coopdyn.kinematics", "coopdyn.dynamics")}
     called = set(compile_jobs.api_kinematics.__code__.co_names) | set(

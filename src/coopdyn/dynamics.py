@@ -23,9 +23,9 @@ from coopdyn.algorithms import constrained as _fd
 from coopdyn.algorithms import crba as _crba
 from coopdyn.algorithms import distribution as _dist
 from coopdyn.algorithms import inverse as _id
+from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import rnea as _rnea
-from coopdyn.algorithms.kinematics import forward_kinematics as _fk
-from coopdyn.algorithms.payload import grasp_map_into, grasp_offsets_into, payload_pose
+from coopdyn.algorithms.payload import grasp_map_into
 from coopdyn.state import State, check_state, check_vector
 
 _NONE6 = np.zeros((0, 6))
@@ -355,9 +355,7 @@ def mass_matrix(system, state: State) -> np.ndarray:
     """
     check_state(system, state)
     m = system.model
-    Rb, pb, Vb = _base(state)
-    E, r, Rw, pw, ee_R, ee_p = _fk(m.bodies, m.arms, state.arrays[3], Rb, pb)
-    return _crba.crba(m.bodies, m.system, E, r)
+    return _crba.crba_state(m.bodies, m.system, state._buffer)
 
 
 def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np.ndarray, np.ndarray]:
@@ -369,11 +367,14 @@ def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np
     """
     check_state(system, state)
     m = system.model
-    Rb, pb, Vb = _base(state)
-    qdd = check_vector("qdd", qdd, m.n_joints)
-    ab = np.zeros(6) if base_acc is None or m.fixed_base else check_vector("base_acc", base_acc, 6)
-    return _rnea.rnea(m.bodies, m.arms, m.system, *state.arrays[3:], Rb, pb, Vb, qdd, ab,
-                      _ee(system, ee_wrenches))
+    qdd = check_vector("qdd", qdd, m.n_joints, finite=False)
+    ab = _ZERO6 if base_acc is None or m.fixed_base else check_vector("base_acc", base_acc, 6,
+                                                                     finite=False)
+    fb, tau, finite = _rnea.rnea_state(m.bodies, m.arms, m.system, state._buffer, qdd, ab,
+                                       _ee(system, ee_wrenches))
+    if not finite:
+        raise _nonfinite("rnea")
+    return fb, tau
 
 
 def nonlinear_effects(system, state: State) -> np.ndarray:
@@ -391,11 +392,14 @@ def aba(system, state: State, tau, base_wrench=None, ee_wrenches=None) -> tuple[
     """
     check_state(system, state)
     m = system.model
-    Rb, pb, Vb = _base(state)
-    tau = check_vector("tau", tau, m.n_joints)
-    fb = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
-    return _aba.aba(m.bodies, m.arms, m.system, *state.arrays[3:], Rb, pb, Vb, tau, fb,
-                    _ee(system, ee_wrenches))
+    tau = check_vector("tau", tau, m.n_joints, finite=False)
+    fb = _ZERO6 if base_wrench is None else check_vector("base_wrench", base_wrench, 6,
+                                                         finite=False)
+    ab, qdd, finite = _aba.aba_state(m.bodies, m.arms, m.system, state._buffer, tau, fb,
+                                     _ee(system, ee_wrenches))
+    if not finite:
+        raise _nonfinite("aba")
+    return ab, qdd
 
 
 # -- grasps and load distribution ----------------------------------------------------------
@@ -405,12 +409,7 @@ def _offsets(system, state):
     if not system.has_payload:
         raise ValueError("this needs a payload")
     m = system.model
-    Rb, pb, Vb = _base(state)
-    E, r, Rw, pw, ee_R, ee_p = _fk(m.bodies, m.arms, state.arrays[3], Rb, pb)
-    R_o, p_o = payload_pose(m.arms, ee_R, ee_p)
-    offsets = np.empty((m.n_arms, 3))
-    grasp_offsets_into(m.arms, R_o, offsets)
-    return offsets
+    return _obs.grasp_offsets_state(m.bodies, m.arms, state._buffer)
 
 
 def grasp_map(system, state: State) -> np.ndarray:

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from coopdyn.algorithms import closure as _closure
-from coopdyn.algorithms import kinematics as _kin
 from coopdyn.algorithms import momentum as _mom
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import payload as _pay
@@ -105,14 +104,6 @@ def ee_twists(system, state: State, *, prescribed_motion=None) -> np.ndarray:
                                 _prescribed(system, prescribed_motion))
 
 
-def _jacobians(system, f: _Frames):
-    m = system.model
-    Jb = np.empty((6 * m.n_arms, 6))
-    Jq = np.empty((6 * m.n_arms, m.n_joints))
-    _kin.ee_jacobians_into(m.bodies, m.arms, f.Rb, f.pb, f.Rw, f.pw, f.ee_p, Jb, Jq)
-    return Jb, Jq
-
-
 def ee_jacobians(system, state: State) -> tuple[np.ndarray, np.ndarray]:
     """End-effector Jacobians (Eq. 3–4), world frame, at each EE origin.
 
@@ -140,7 +131,7 @@ def payload_twist(system, state: State, *, prescribed_motion=None) -> np.ndarray
 
 def _momentum_matrix(system, f: _Frames):
     m = system.model
-    R_o, p_o = _pay.payload_pose(m.arms, f.ee_R, f.ee_p) if m.has_payload else (np.eye(3), np.zeros(3))
+    R_o, p_o = _pay.carried_pose(m.system, m.arms, f.ee_R, f.ee_p)
     return _mom.momentum_matrix(m.bodies, m.arms, m.system, f.Rb, f.pb, f.Rw, f.pw, R_o, p_o)
 
 
@@ -198,13 +189,9 @@ def generalized_jacobian(system, state: State) -> np.ndarray:
     ``J* = J_q + J_b J_r`` with ``J_r = −A_b⁻¹ A_q`` (payload included). For a fixed base,
     ``J* = J_q``.
     """
-    f = _frames(system, state)
-    Jb, Jq = _jacobians(system, f)
-    if system.fixed_base:
-        return Jq
-    A = _momentum_matrix(system, f)[0]
-    Jr = -np.linalg.solve(A[:, :6], A[:, 6:])
-    return Jq + Jb @ Jr
+    check_state(system, state)
+    m = system.model
+    return _obs.generalized_jacobian_state(m.bodies, m.arms, m.system, state._buffer)
 
 
 def constraint_jacobian(system, state: State) -> np.ndarray:

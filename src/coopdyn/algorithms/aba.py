@@ -20,7 +20,8 @@ from coopdyn.algorithms.cframe import (
 )
 from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
 from coopdyn.spatial.inertia import rigid_bias_add_into, rigid_inertia_matrix_into
-from coopdyn.spatial.linalg3 import zero_fill
+from coopdyn.algorithms.kinematics import base_rotation
+from coopdyn.spatial.linalg3 import all_finite, zero_fill
 
 
 @jit
@@ -152,3 +153,18 @@ def aba(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, ee_f):
     qdd = np.empty(n)
     aba_outward(bodies, S, c, U, D, u, a0, a, qdd)
     return true_base_acceleration(system, Rb, a0), qdd
+
+
+@jit
+def aba_state(bodies, arms, system, x, tau, base_wrench, ee_f):
+    """:func:`aba` at the state vector ``x`` (13 + 2n,): ``(base_acc (6,), q̈ (n,), finite)``.
+
+    ``finite`` is False (and the results zero) when an input holds NaN or inf.
+    """
+    n = bodies.shape[0]
+    if not (all_finite(x) and all_finite(tau) and all_finite(base_wrench)
+            and all_finite(ee_f.reshape(-1))):
+        return np.zeros(6), np.zeros(n), False
+    ab, qdd = aba(bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n], base_rotation(x[3:7]),
+                  x[0:3], x[7:13], tau, base_wrench, ee_f)
+    return ab, qdd, True

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.algorithms.kinematics import axis_index, transform_force_to_parent
+from coopdyn.algorithms.kinematics import axis_index, joint_transforms_into, transform_force_to_parent
 from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_to_parent_add
 
 
@@ -76,3 +76,13 @@ def crba(bodies, system, E, r):
             rigid_inertia_apply_into(m[n], h[n], Ib[n], S, H[:6, c])
             S[c] = 0.0
     return H
+
+
+@jit
+def crba_state(bodies, system, x):
+    """:func:`crba` at the state vector ``x`` (13 + 2n,): only the joint positions matter."""
+    n = bodies.shape[0]
+    E = np.empty((n, 3, 3))
+    r = np.empty((n, 3))
+    joint_transforms_into(bodies, x[13:13 + n], E, r)
+    return crba(bodies, system, E, r)

@@ -17,10 +17,14 @@ from coopdyn.algorithms.cframe import (
 from coopdyn.algorithms.kinematics import (
     base_rotation, body_velocities_into, ee_jacobians_into, forward_kinematics,
 )
+from coopdyn.algorithms.dense import cholesky_solve
+from coopdyn.algorithms.momentum import momentum_matrix
 from coopdyn.algorithms.payload import (
-    closure_errors_into, payload_pose, payload_twist, payload_world_inertia,
+    carried_pose, closure_errors_into, grasp_offsets_into, payload_pose, payload_twist,
+    payload_world_inertia,
 )
-from coopdyn.spatial.inertia import rigid_inertia_apply_into
+from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_matrix_into
+from coopdyn.spatial.motion import motion_transform_into
 from coopdyn.spatial.linalg3 import matmul3_abt_into
 
 
@@ -31,6 +35,16 @@ def frames_state(bodies, arms, x):
     pb = x[0:3].copy()
     E, r, Rw, pw, ee_R, ee_p = forward_kinematics(bodies, arms, x[13:13 + bodies.shape[0]], Rb, pb)
     return Rb, pb, E, r, Rw, pw, ee_R, ee_p
+
+
+@jit
+def grasp_offsets_state(bodies, arms, x):
+    """Offsets (m, 3) from the payload COM to each grasp point, world frame (m), at ``x``."""
+    Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
+    R_o, p_o = payload_pose(arms, ee_R, ee_p)
+    offsets = np.empty((arms.shape[0], 3))
+    grasp_offsets_into(arms, R_o, offsets)
+    return offsets
 
 
 @jit
@@ -146,6 +160,40 @@ def ee_jacobians_state(bodies, arms, x):
     Jq = np.empty((6 * m, n))
     ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq)
     return Jb, Jq
+
+
+@jit
+def generalized_jacobian_state(bodies, arms, system, x):
+    """``J*`` (6m, n) of Eq. 6–7 at ``x``, world frame: ``J_q + J_b J_r``, ``J_r = −A_b⁻¹ A_q``.
+
+    ``A_b = I_sys X_{w←b}`` (the whole system's inertia about the world origin times the
+    base-twist map), so ``A_b⁻¹ A_q = X_{b←w} I_sys⁻¹ A_q``: one 6×6 Cholesky solve.
+    A fixed base gives ``J_q``.
+    """
+    n = bodies.shape[0]
+    m = arms.shape[0]
+    Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
+    Jb = np.empty((6 * m, 6))
+    Jq = np.empty((6 * m, n))
+    ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq)
+    if system[0].fixed_base:
+        return Jq
+    R_o, p_o = carried_pose(system, arms, ee_R, ee_p)
+    A, mc, hc, Ic = momentum_matrix(bodies, arms, system, Rb, pb, Rw, pw, R_o, p_o)
+    I_sys = np.empty((6, 6))
+    rigid_inertia_matrix_into(mc[n], hc[n], Ic[n], I_sys)
+    Y, ok = cholesky_solve(I_sys, np.ascontiguousarray(A[:, 6:]))   # world twists about O
+    RbT = np.ascontiguousarray(Rb.T)
+    y = np.empty(6)
+    Vb = np.empty(6)
+    for k in range(n):
+        for c in range(6):
+            y[c] = Y[c, k]
+        motion_transform_into(RbT, pb, y, Vb)                      # −J_r[:, k], base frame
+        for row in range(6 * m):
+            Jq[row, k] -= (Jb[row, 0] * Vb[0] + Jb[row, 1] * Vb[1] + Jb[row, 2] * Vb[2]
+                           + Jb[row, 3] * Vb[3] + Jb[row, 4] * Vb[4] + Jb[row, 5] * Vb[5])
+    return Jq
 
 
 @jit

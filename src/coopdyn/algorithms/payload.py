@@ -125,3 +125,12 @@ def payload_mass_matrix(system, I_world):
             M[k, l] = I_world[k, l]
         M[3 + k, 3 + k] = system[0].payload_mass
     return M
+
+
+@jit
+def carried_pose(system, arms, ee_R, ee_p):
+    """``(R_o, p_o)`` of the payload carried by arm 0 (:func:`payload_pose`), or the identity
+    pose when the system has no payload."""
+    if system[0].has_payload:
+        return payload_pose(arms, ee_R, ee_p)
+    return np.eye(3), np.zeros(3)

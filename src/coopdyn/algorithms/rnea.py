@@ -15,6 +15,8 @@ from coopdyn.algorithms.cframe import (
     base_motion_to_c, c_to_base, dot6, ee_wrench_to_c_into,
     joint_velocity_product_into, tree_state,
 )
+from coopdyn.algorithms.kinematics import base_rotation
+from coopdyn.spatial.linalg3 import all_finite
 from coopdyn.spatial.inertia import rigid_bias_add_into, rigid_inertia_apply_into
 
 
@@ -86,3 +88,18 @@ def rnea(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc, ee_f):
     f = np.empty((n, 6))
     f0 = rnea_sweep(bodies, arms, system, S, mass, h, Ib, v, v0, a, a0, ee_p, pb, ee_f, tau, f)
     return c_to_base(Rb, f0), tau
+
+
+@jit
+def rnea_state(bodies, arms, system, x, qdd, base_acc, ee_f):
+    """:func:`rnea` at the state vector ``x`` (13 + 2n,): ``(base wrench (6,), τ (n,), finite)``.
+
+    ``finite`` is False (and the results zero) when an input holds NaN or inf.
+    """
+    n = bodies.shape[0]
+    if not (all_finite(x) and all_finite(qdd) and all_finite(base_acc)
+            and all_finite(ee_f.reshape(-1))):
+        return np.zeros(6), np.zeros(n), False
+    fb, tau = rnea(bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n], base_rotation(x[3:7]),
+                   x[0:3], x[7:13], qdd, base_acc, ee_f)
+    return fb, tau, True
