@@ -133,12 +133,6 @@ class InverseDynamics(_Packed):
         return self[0][n + 6 * m + 18:n + 12 * m + 18].reshape(m, 6)
 
 
-def _base(state: State):
-    """``(R_b, p_b, V_b)`` for the kernels (writeable views of the state's buffer)."""
-    pb, quat, Vb, q, qd = state.arrays
-    return state.base_rotation, pb, Vb
-
-
 def _ee(system, ee_wrenches) -> np.ndarray:
     if ee_wrenches is None:
         return _NONE6
@@ -335,10 +329,9 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     pref = np.zeros(m.n_joints) if qdd_preferred is None else check_vector(
         "qdd_preferred", qdd_preferred, m.n_joints)
     known = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
-    Rb, pb, Vb = _base(state)
-    q, qd = state.arrays[3:]
-    qdd, ab, res = _cons.accelerations_for_payload(m.bodies, m.arms, m.system, q, qd,
-                                                   Rb, pb, Vb, a_o, ab, known, mode, pref)
+    qdd, ab, res = _cons.accelerations_for_payload_state(m.bodies, m.arms, m.system,
+                                                         state._buffer, a_o, ab, known, mode,
+                                                         pref)
     scale = max(1.0, float(np.abs(a_o).max()))
     if np.abs(res).max() > 1e-8 * scale:
         raise ValueError(f"consistent_accelerations: the arms cannot give the payload this "

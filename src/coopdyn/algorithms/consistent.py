@@ -21,7 +21,7 @@ from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_te
 from coopdyn.algorithms.crba import crba
 from coopdyn.algorithms.dense import cholesky_solve, matmul, matvec, matvec_t, psd_pinv_solve
 from coopdyn.algorithms.inverse import payload_wrench
-from coopdyn.algorithms.kinematics import base_twist_map_into, forward_kinematics
+from coopdyn.algorithms.kinematics import base_rotation, base_twist_map_into, forward_kinematics
 from coopdyn.algorithms.payload import grasp_map_into
 from coopdyn.algorithms.rnea import accelerations_into, rnea
 
@@ -91,3 +91,13 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     if mode == FREE_FLOATING:
         ab = -(Hbb_c0 + matvec(Hbb_Hbq, x))
     return x, ab, matvec(Jq, x) - rhs
+
+
+@jit
+def accelerations_for_payload_state(bodies, arms, system, x, payload_acc, base_acc, base_wrench,
+                                    mode, qdd_preferred):
+    """:func:`accelerations_for_payload` at the state vector ``x`` (13 + 2n,)."""
+    n = bodies.shape[0]
+    return accelerations_for_payload(bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n],
+                                     base_rotation(x[3:7]), x[0:3], x[7:13], payload_acc,
+                                     base_acc, base_wrench, mode, qdd_preferred)
