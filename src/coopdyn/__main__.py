@@ -1,4 +1,4 @@
-"""``python -m coopdyn``: the ``coopdyn`` command line."""
+"""``python -m coopdyn``: the command line (see :mod:`coopdyn.cli`)."""
 
 from coopdyn.cli import main
 

@@ -182,7 +182,7 @@ def generalized_jacobian_state(bodies, arms, system, x):
     A, mc, hc, Ic = momentum_matrix(bodies, arms, system, Rb, pb, Rw, pw, R_o, p_o)
     I_sys = np.empty((6, 6))
     rigid_inertia_matrix_into(mc[n], hc[n], Ic[n], I_sys)
-    Y, ok = cholesky_solve(I_sys, np.ascontiguousarray(A[:, 6:]))   # world twists about O
+    Y, ok = cholesky_solve(I_sys, np.ascontiguousarray(A[:, 6:]))   # SPD: the base has mass
     RbT = np.ascontiguousarray(Rb.T)
     y = np.empty(6)
     Vb = np.empty(6)
