@@ -285,19 +285,29 @@ def test_a_real_sigint_during_compiled_steps_keeps_the_trajectory(tmp_path):
     import sys
     import textwrap
     script = tmp_path / "run.py"
+    # The script sets up Ctrl-C as an interactive Python has it: a process started by a test
+    # runner may inherit SIGINT ignored or blocked (seen once under pytest-xdist: the run then
+    # finished untouched); what it inherited goes to stderr for the failure message.
     script.write_text(textwrap.dedent("""
-        import os, signal, threading
+        import os, signal, sys, threading
+        print("inherited SIGINT:", signal.getsignal(signal.SIGINT),
+              signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, []), file=sys.stderr)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])
         import coopdyn as cd
         system = cd.examples.load()
         state = cd.close_chain(system, cd.State.at_rest(system))
         cd.simulate(system, state, duration=0.05, dt=1e-3)          # compile first
-        threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+        def interrupt():
+            os.kill(os.getpid(), signal.SIGINT)
+            print("SIGINT sent", file=sys.stderr, flush=True)
+        threading.Timer(0.5, interrupt).start()
         tr = cd.simulate(system, state, duration=600.0, dt=1e-3)
         print(tr.status, len(tr) > 10, tr.t[-1] < 600.0)
     """))
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["interrupted", "True", "True"]
+    assert out.stdout.split() == ["interrupted", "True", "True"], out.stderr[-2000:]
 
 
 def _joint_damper(n, gain):
