@@ -221,11 +221,8 @@ def inverse_state_into(bodies, arms, system, x, qdd, base_acc, solve_base, base_
     """
     n = bodies.shape[0]
     m = arms.shape[0]
-    ok = all_finite(x) and all_finite(qdd) and all_finite(base_acc) and all_finite(base_wrench)
-    flat = f_int.reshape(-1)
-    for k in range(flat.shape[0]):
-        ok = ok and np.isfinite(flat[k])
-    if not ok:
+    if not (all_finite(x) and all_finite(qdd) and all_finite(base_acc) and all_finite(base_wrench)
+            and all_finite(f_int.reshape(-1))):
         zero_fill(out)
         out[-1] = STATUS_NONFINITE
         return

@@ -151,14 +151,21 @@ def link_velocities_state(bodies, x, xi, E, r):
 
 
 @jit
-def ee_jacobians_state(bodies, arms, x):
-    """``(Jb (6m, 6), Jq (6m, n))`` of Eq. 3–4 at the state vector ``x``, world frame."""
+def _frames_and_jacobians(bodies, arms, x):
+    """:func:`frames_state` and the EE Jacobians ``(Jb (6m, 6), Jq (6m, n))`` built from them."""
     n = bodies.shape[0]
     m = arms.shape[0]
     Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
     Jb = np.empty((6 * m, 6))
     Jq = np.empty((6 * m, n))
     ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq)
+    return Rb, pb, Rw, pw, ee_R, ee_p, Jb, Jq
+
+
+@jit
+def ee_jacobians_state(bodies, arms, x):
+    """``(Jb (6m, 6), Jq (6m, n))`` of Eq. 3–4 at the state vector ``x``, world frame."""
+    Rb, pb, Rw, pw, ee_R, ee_p, Jb, Jq = _frames_and_jacobians(bodies, arms, x)
     return Jb, Jq
 
 
@@ -172,10 +179,7 @@ def generalized_jacobian_state(bodies, arms, system, x):
     """
     n = bodies.shape[0]
     m = arms.shape[0]
-    Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
-    Jb = np.empty((6 * m, 6))
-    Jq = np.empty((6 * m, n))
-    ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq)
+    Rb, pb, Rw, pw, ee_R, ee_p, Jb, Jq = _frames_and_jacobians(bodies, arms, x)
     if system[0].fixed_base:
         return Jq
     R_o, p_o = carried_pose(system, arms, ee_R, ee_p)
