@@ -32,9 +32,11 @@ def stacked_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p):
     Jq = np.empty((6 * m, n))
     ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq)
     J = np.empty((6 * m, nb + n))
-    if nb:
-        J[:, :6] = Jb
-    J[:, nb:] = Jq
+    for i in range(6 * m):
+        for k in range(nb):
+            J[i, k] = Jb[i, k]
+        for k in range(n):
+            J[i, nb + k] = Jq[i, k]
     return J
 
 
@@ -48,8 +50,9 @@ def constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p):
     for j in range(1, m):
         d = ee_p[j] - ee_p[0]
         Gj = G[6 * (j - 1):6 * j]
-        Gj[:, :] = J[6 * j:6 * j + 6] - J[0:6]
-        for c in range(nv):              # − T(d) V_e0: the linear rows gain d × ω_0
+        for c in range(nv):              # V_ej − T(d) V_e0: the linear rows gain d × ω_0
+            for k in range(6):
+                Gj[k, c] = J[6 * j + k, c] - J[k, c]
             w0, w1, w2 = J[0, c], J[1, c], J[2, c]
             Gj[3, c] -= w1 * d[2] - w2 * d[1]
             Gj[4, c] -= w2 * d[0] - w0 * d[2]

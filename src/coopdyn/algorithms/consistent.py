@@ -17,7 +17,8 @@ from coopdyn._jit import jit
 from coopdyn.algorithms.cframe import (
     base_motion_to_c, c_frame_into, c_velocities_into, ee_accelerations_c_into, ee_twists_c_into,
 )
-from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms, stacked_jacobian
+from coopdyn.algorithms.closure import stacked_jacobian
+from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms
 from coopdyn.algorithms.crba import crba
 from coopdyn.algorithms.dense import cholesky_solve, matmul, matvec, matvec_t, psd_pinv_solve
 from coopdyn.algorithms.inverse import payload_wrench
@@ -61,7 +62,7 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     grasp_velocity_terms_into(offsets, v_o, Wdv)
     rhs = matvec(W, payload_acc) + Wdv - Jdnu.reshape(-1)
     nb = 0 if mode == FIXED else 6
-    J = stacked_jacobian(bodies, arms, nb, Rb, pb, Rw, pw, ee_p)
+    J = stacked_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p)
     Jq = np.ascontiguousarray(J[:, nb:])
     Jb = np.ascontiguousarray(J[:, :nb])
     ab = np.zeros(6)
@@ -70,7 +71,8 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     Hbb_Hbq = np.zeros((6, n))
     Hbb_c0 = np.zeros(6)
     if mode == FREE_FLYING:
-        ab[:] = base_acc
+        for k in range(6):
+            ab[k] = base_acc[k]
         rhs -= matvec(Jb, ab)
     elif mode == FREE_FLOATING:
         H = crba(bodies, system, E, r)

@@ -34,7 +34,7 @@ from coopdyn.algorithms.cframe import (
     base_motion_to_c, dot6, ee_accelerations_c_into, ee_twists_c_into, ee_wrench_to_c_into,
 )
 from coopdyn.algorithms.dense import back_substitute, forward_substitute, inverse3, spd_solve
-from coopdyn.algorithms.kinematics import base_rotation, ee_jacobians_into
+from coopdyn.algorithms.kinematics import base_rotation
 from coopdyn.algorithms.payload import (
     grasp_offsets_into, payload_bias, payload_pose, payload_twist, payload_world_inertia,
 )
@@ -348,20 +348,3 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
         a0[k] += da0[k]
     copy_into(true_base_acceleration(system, Rb, a0), out[:6])
     out[-1] = STATUS_OK if regular else STATUS_REDUNDANT
-
-
-@jit
-def stacked_jacobian(bodies, arms, nb, Rb, pb, Rw, pw, ee_p):
-    """``J = [J_b, J_q]`` (6m, nv) of Eq. 4, world frame; base columns only if floating."""
-    n = bodies.shape[0]
-    m = arms.shape[0]
-    Jb = np.empty((6 * m, 6))
-    Jq = np.empty((6 * m, n))
-    ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq)
-    J = np.zeros((6 * m, nb + n))
-    for r in range(6 * m):
-        for k in range(nb):
-            J[r, k] = Jb[r, k]
-        for k in range(n):
-            J[r, nb + k] = Jq[r, k]
-    return J

@@ -10,7 +10,10 @@ import numpy as np
 
 from coopdyn._jit import jit
 from coopdyn.algorithms.kinematics import axis_index, joint_transforms_into, transform_force_to_parent
-from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_to_parent_add
+from coopdyn.spatial.linalg3 import copy_into, zero_fill
+from coopdyn.spatial.inertia import (
+    rigid_inertia_add, rigid_inertia_apply_into, rigid_inertia_to_parent_add,
+)
 
 
 @jit
@@ -27,12 +30,10 @@ def composite_inertias(bodies, system, E, r):
     Ib = np.zeros((n + 1, 3, 3))
     for i in range(n):
         m[i] = bodies[i].mass
-        h[i] = bodies[i].h
-        Ib[i] = bodies[i].Ibar
+        rigid_inertia_add(bodies[i].h, bodies[i].Ibar, h[i], Ib[i])
     if not s.fixed_base:
         m[n] = s.base_mass
-        h[n] = s.base_h
-        Ib[n] = s.base_Ibar
+        rigid_inertia_add(s.base_h, s.base_Ibar, h[n], Ib[n])
     for i in range(n - 1, -1, -1):
         p = bodies[i].parent
         t = n if p < 0 else p
@@ -59,17 +60,17 @@ def crba(bodies, system, E, r):
         H[nb + i, nb + i] = F[idx]
         j = i
         while True:
-            G[:] = 0.0
+            zero_fill(G)
             transform_force_to_parent(E[j], r[j], F, G, 1.0)     # F = X_jᵀ F
-            F[:] = G
+            copy_into(G, F)
             j = bodies[j].parent
             if j < 0:
                 break
             H[nb + i, nb + j] = F[axis_index(bodies[j].joint_type)]
             H[nb + j, nb + i] = H[nb + i, nb + j]
-        if nb:
-            H[nb + i, :6] = F
-            H[:6, nb + i] = F
+        for k in range(nb):
+            H[nb + i, k] = F[k]
+            H[k, nb + i] = F[k]
     if nb:
         for c in range(6):
             S[c] = 1.0

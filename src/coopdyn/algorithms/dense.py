@@ -41,20 +41,26 @@ def cholesky_factor_into(A, L):
 
 @jit
 def forward_substitute(L, b):
-    """In place: ``b ← L⁻¹ b`` for lower-triangular ``L``; ``b`` (k,) or (k, c)."""
+    """In place: ``b ← L⁻¹ b`` for lower-triangular ``L``; ``b`` (k,) or (k, c), C-contiguous."""
+    B = b.reshape((L.shape[0], -1))
     for i in range(L.shape[0]):
         for p in range(i):
-            b[i] -= L[i, p] * b[p]
-        b[i] /= L[i, i]
+            for c in range(B.shape[1]):
+                B[i, c] -= L[i, p] * B[p, c]
+        for c in range(B.shape[1]):
+            B[i, c] /= L[i, i]
 
 
 @jit
 def back_substitute(L, b):
-    """In place: ``b ← L⁻ᵀ b`` for lower-triangular ``L``; ``b`` (k,) or (k, c)."""
+    """In place: ``b ← L⁻ᵀ b`` for lower-triangular ``L``; ``b`` (k,) or (k, c), C-contiguous."""
+    B = b.reshape((L.shape[0], -1))
     for i in range(L.shape[0] - 1, -1, -1):
         for p in range(i + 1, L.shape[0]):
-            b[i] -= L[p, i] * b[p]
-        b[i] /= L[i, i]
+            for c in range(B.shape[1]):
+                B[i, c] -= L[p, i] * B[p, c]
+        for c in range(B.shape[1]):
+            B[i, c] /= L[i, i]
 
 
 @jit

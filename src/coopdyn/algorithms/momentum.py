@@ -12,7 +12,9 @@ import numpy as np
 
 from coopdyn._jit import jit
 from coopdyn.model.compiled import REVOLUTE
-from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_to_parent_add
+from coopdyn.spatial.inertia import (
+    rigid_inertia_add, rigid_inertia_apply_into, rigid_inertia_to_parent_add,
+)
 from coopdyn.spatial.motion import motion_transform_inverse_into
 
 
@@ -44,8 +46,7 @@ def composite_world_inertias(bodies, arms, system, Rb, pb, Rw, pw, R_o, p_o):
         p = bodies[i].parent
         t = n if p < 0 else p
         m[t] += m[i]
-        h[t] += h[i]
-        Ib[t] += Ib[i]
+        rigid_inertia_add(h[i], Ib[i], h[t], Ib[t])
     return m, h, Ib
 
 
@@ -70,12 +71,12 @@ def momentum_matrix(bodies, arms, system, Rb, pb, Rw, pw, R_o, p_o):
         z = np.ascontiguousarray(Rw[i, :, 2])   # the joint axis in the world
         s[:] = 0.0
         if b.joint_type == REVOLUTE:        # world-coordinate axis [z; p × z]
-            s[:3] = z
+            s[0], s[1], s[2] = z[0], z[1], z[2]
             s[3] = pw[i, 1] * z[2] - pw[i, 2] * z[1]
             s[4] = pw[i, 2] * z[0] - pw[i, 0] * z[2]
             s[5] = pw[i, 0] * z[1] - pw[i, 1] * z[0]
         else:
-            s[3:] = z
+            s[3], s[4], s[5] = z[0], z[1], z[2]
         rigid_inertia_apply_into(m[i], h[i], Ib[i], s, A[:, 6 + i])
     return A, m, h, Ib
 

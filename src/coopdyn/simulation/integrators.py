@@ -114,11 +114,14 @@ def rk4_step(bodies, arms, system, x, t, dt, tau, fb_extra, wtimes, wvalues, wmo
 @jit_inline
 def record_into(k, x, xd, a_o, f_e, fb, X, XD, AO, FE, FB):
     """Row ``k`` of the run's records: state, its derivative, payload acc, EE and base wrenches."""
-    X[k] = x
-    XD[k] = xd
-    AO[k] = a_o
-    FE[k] = f_e
-    FB[k] = fb
+    for i in range(x.shape[0]):
+        X[k, i] = x[i]
+        XD[k, i] = xd[i]
+    for i in range(6):
+        AO[k, i] = a_o[i]
+        FB[k, i] = fb[i]
+        for j in range(f_e.shape[0]):
+            FE[k, j, i] = f_e[j, i]
 
 
 @jit

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.closure import (
     close_chain_newton, closure_residual, constraint_jacobian, kinetic_metric,
     project_velocity_kernel,
@@ -60,6 +60,12 @@ def relative_twist_error(bodies, arms, system, Rb, pb, Vb, q, qd):
     return worst
 
 
+@jit_inline
+def _rate_index(k, nb, n):
+    """Index in the state vector of entry ``k`` of the rates ``ν = [V_b (if floating); q̇]``."""
+    return 7 + k if k < nb else 13 + n + k - nb
+
+
 @jit
 def project_state(bodies, arms, system, x, tol, fail_tol):
     """Project the state vector ``x`` onto the closure manifold; returns ``(x, flag)``."""
@@ -79,23 +85,25 @@ def project_state(bodies, arms, system, x, tol, fail_tol):
         q, Rb, pb, err, it = close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, np.int64(20))  # not a literal: one compiled variant
         if not err <= fail_tol:
             return y, PROJECTION_FAILED
-        y[0:3] = pb
         quat = rotation_to_quat(Rb)
-        if np.sum(quat * x[3:7]) < 0.0:  # keep the quaternion on the integrated branch
-            quat = -quat
-        y[3:7] = quat
-        y[13:13 + n] = q
+        sign = -1.0 if np.sum(quat * x[3:7]) < 0.0 else 1.0    # stay on the integrated branch
+        for k in range(3):
+            y[k] = pb[k]
+        for k in range(4):
+            y[3 + k] = sign * quat[k]
+        for i in range(n):
+            y[13 + i] = q[i]
         e, Rw, pw, ee_p = closure_residual(bodies, arms, q, Rb, pb)
         flag = PROJECTION_APPLIED
     nu = np.empty(nb + n)
-    nu[:nb] = y[7:7 + nb]
-    nu[nb:] = y[13 + n:]
+    for k in range(nb + n):
+        nu[k] = y[_rate_index(k, nb, n)]
     scale = max(1e-3, np.max(np.abs(nu)))
     if relative_twist_error(bodies, arms, system, Rb, pb, y[7:13], y[13:13 + n], y[13 + n:]) > tol * scale:
         G = constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p)
         Winv = _metric_inverse(bodies, arms, system, q, Rb, pb)
         nu = project_velocity_kernel(G, Winv, nu)
-        y[7:7 + nb] = nu[:nb]
-        y[13 + n:] = nu[nb:]
+        for k in range(nb + n):
+            y[_rate_index(k, nb, n)] = nu[k]
         flag = PROJECTION_APPLIED
     return y, flag

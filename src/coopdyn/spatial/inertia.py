@@ -14,15 +14,13 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit, jit_inline
-from coopdyn.spatial.rotation import skew
+from coopdyn.spatial.rotation import skew, skew_squared
 
 
 @jit
 def spatial_inertia_parameters(mass, com, inertia_com):
     """``(h, Ī)`` about the frame origin from mass (kg), COM (3,) m, and inertia about the COM (3, 3)."""
-    h = mass * com
-    C = skew(com)
-    return h, inertia_com + mass * (C @ C.T)
+    return mass * com, inertia_com - mass * skew_squared(com)      # c̃ c̃ᵀ = −c̃²
 
 
 @jit
@@ -32,12 +30,8 @@ def spatial_inertia(mass, com, inertia_com):
     mass in kg; com (3,) in m, frame coordinates; inertia_com (3, 3) kg·m² about the COM.
     """
     h, Ibar = spatial_inertia_parameters(mass, com, inertia_com)
-    I = np.zeros((6, 6))
-    H = skew(h)
-    I[:3, :3] = Ibar
-    I[:3, 3:] = H
-    I[3:, :3] = H.T
-    I[3:, 3:] = mass * np.eye(3)
+    I = np.empty((6, 6))
+    rigid_inertia_matrix_into(mass, h, Ibar, I)
     return I
 
 
@@ -80,6 +74,15 @@ def rigid_inertia_apply(m, h, Ibar, v):
     out = np.empty(6)
     rigid_inertia_apply_into(m, h, Ibar, v, out)
     return out
+
+
+@jit_inline
+def rigid_inertia_add(h, Ibar, h_acc, Ibar_acc):
+    """Add ``(h, Ī)`` to ``(h_acc, Ī_acc)``, all in one set of coordinates (the caller adds the mass)."""
+    for i in range(3):
+        h_acc[i] += h[i]
+        for j in range(3):
+            Ibar_acc[i, j] += Ibar[i, j]
 
 
 @jit_inline

@@ -5,15 +5,18 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.spatial.rotation import skew, so3_exp, so3_log
+from coopdyn.spatial.linalg3 import matmul3_abt_into
+from coopdyn.spatial.rotation import skew, skew_squared, so3_exp, so3_log
 
 
 @jit
 def homogeneous(R, p):
     """4×4 pose from a rotation (3, 3) and a position (3,) in m."""
     T = np.eye(4)
-    T[:3, :3] = R
-    T[:3, 3] = p
+    for i in range(3):
+        for j in range(3):
+            T[i, j] = R[i, j]
+        T[i, 3] = p[i]
     return T
 
 
@@ -35,11 +38,13 @@ def pose_error(T, T_target):
     ``[log(R_target Rᵀ); p_target − p]``: rad and m, reference-frame coordinates, so that
     the first-order correction is a world twist ``[ω; v]`` at the frame's origin.
     """
+    D = np.empty((3, 3))
+    matmul3_abt_into(T_target[:3, :3], T[:3, :3], D)          # R_target Rᵀ
+    w = so3_log(D)
     e = np.empty(6)
-    R = np.ascontiguousarray(T[:3, :3])
-    R_target = np.ascontiguousarray(T_target[:3, :3])
-    e[:3] = so3_log(R_target @ R.T)
-    e[3:] = T_target[:3, 3] - T[:3, 3]
+    for k in range(3):
+        e[k] = w[k]
+        e[3 + k] = T_target[k, 3] - T[k, 3]
     return e
 
 
@@ -52,14 +57,16 @@ def se3_exp(xi):
     w = xi[:3]
     v = xi[3:]
     theta = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-    W = skew(w)
     if theta < 1e-6:
-        V = np.eye(3) + 0.5 * W + (W @ W) / 6.0
+        a, b = 0.5, 1.0 / 6.0
     else:
         a = (1.0 - np.cos(theta)) / (theta * theta)
         b = (theta - np.sin(theta)) / (theta * theta * theta)
-        V = np.eye(3) + a * W + b * (W @ W)
+    V = np.eye(3) + a * skew(w) + b * skew_squared(w)
+    R = so3_exp(w)
     T = np.eye(4)
-    T[:3, :3] = so3_exp(w)
-    T[:3, 3] = V @ v
+    for i in range(3):
+        for j in range(3):
+            T[i, j] = R[i, j]
+        T[i, 3] = V[i, 0] * v[0] + V[i, 1] * v[1] + V[i, 2] * v[2]
     return T

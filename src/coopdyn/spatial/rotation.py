@@ -53,12 +53,22 @@ def axis_angle_rotation(axis, angle):
 
 
 @jit
+def skew_squared(w):
+    """``w̃ w̃ = w wᵀ − |w|² 1`` (3, 3) for w (3,), written out (no matrix product)."""
+    n2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    W2 = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            W2[i, j] = w[i] * w[j] - (n2 if i == j else 0.0)
+    return W2
+
+
+@jit
 def so3_exp(w):
     """Exponential map of SO(3): rotation vector ``w`` (3,) (rad) → R (3, 3)."""
     theta = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
     if theta < _SMALL_ANGLE:
-        W = skew(w)
-        return np.eye(3) + W + 0.5 * (W @ W)
+        return np.eye(3) + skew(w) + 0.5 * skew_squared(w)
     return axis_angle_rotation(w / theta, theta)
 
 
