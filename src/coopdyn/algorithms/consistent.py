@@ -20,7 +20,9 @@ from coopdyn.algorithms.cframe import (
 from coopdyn.algorithms.closure import stacked_jacobian
 from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms
 from coopdyn.algorithms.crba import crba
-from coopdyn.algorithms.dense import cholesky_solve, matmul, matvec, matvec_t, psd_pinv_solve
+from coopdyn.algorithms.dense import (
+    cholesky_solve, cholesky_solve_columns, matmul, matvec, matvec_t, psd_pinv_solve,
+)
 from coopdyn.algorithms.inverse import payload_wrench
 from coopdyn.algorithms.kinematics import base_rotation, base_twist_map_into, forward_kinematics
 from coopdyn.algorithms.payload import grasp_map_into
@@ -83,7 +85,7 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
         c0 = Cb + matvec_t(B, payload_wrench(system, I_o, payload_acc, b_o)) - base_wrench
         Hbb = np.ascontiguousarray(H[:6, :6])
         Hbq = np.ascontiguousarray(H[:6, 6:])
-        Hbb_Hbq, ok = cholesky_solve(Hbb, Hbq)
+        Hbb_Hbq, ok = cholesky_solve_columns(Hbb, Hbq)
         Hbb_c0, ok = cholesky_solve(Hbb, c0)
         Jq = Jq - matmul(Jb, Hbb_Hbq)            # a_b = −H_bb⁻¹ (c0 + H_bq q̈)
         rhs += matvec(Jb, Hbb_c0)

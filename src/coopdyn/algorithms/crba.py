@@ -10,7 +10,6 @@ import numpy as np
 
 from coopdyn._jit import jit
 from coopdyn.algorithms.kinematics import axis_index, joint_transforms_into, transform_force_to_parent
-from coopdyn.spatial.linalg3 import copy_into, zero_fill
 from coopdyn.spatial.inertia import (
     rigid_inertia_add, rigid_inertia_apply_into, rigid_inertia_to_parent_add,
 )
@@ -60,9 +59,11 @@ def crba(bodies, system, E, r):
         H[nb + i, nb + i] = F[idx]
         j = i
         while True:
-            zero_fill(G)
+            for k in range(6):
+                G[k] = 0.0
             transform_force_to_parent(E[j], r[j], F, G, 1.0)     # F = X_jᵀ F
-            copy_into(G, F)
+            for k in range(6):                                   # (no views in this loop)
+                F[k] = G[k]
             j = bodies[j].parent
             if j < 0:
                 break

@@ -41,31 +41,25 @@ def cholesky_factor_into(A, L):
 
 @jit
 def forward_substitute(L, b):
-    """In place: ``b ← L⁻¹ b`` for lower-triangular ``L``; ``b`` (k,) or (k, c), C-contiguous."""
-    B = b.reshape((L.shape[0], -1))
+    """In place: ``b ← L⁻¹ b`` for lower-triangular ``L`` (k, k) and ``b`` (k,)."""
     for i in range(L.shape[0]):
         for p in range(i):
-            for c in range(B.shape[1]):
-                B[i, c] -= L[i, p] * B[p, c]
-        for c in range(B.shape[1]):
-            B[i, c] /= L[i, i]
+            b[i] -= L[i, p] * b[p]
+        b[i] /= L[i, i]
 
 
 @jit
 def back_substitute(L, b):
-    """In place: ``b ← L⁻ᵀ b`` for lower-triangular ``L``; ``b`` (k,) or (k, c), C-contiguous."""
-    B = b.reshape((L.shape[0], -1))
+    """In place: ``b ← L⁻ᵀ b`` for lower-triangular ``L`` (k, k) and ``b`` (k,)."""
     for i in range(L.shape[0] - 1, -1, -1):
         for p in range(i + 1, L.shape[0]):
-            for c in range(B.shape[1]):
-                B[i, c] -= L[p, i] * B[p, c]
-        for c in range(B.shape[1]):
-            B[i, c] /= L[i, i]
+            b[i] -= L[p, i] * b[p]
+        b[i] /= L[i, i]
 
 
 @jit
 def cholesky_solve(A, b):
-    """Solve ``A x = b`` for symmetric positive definite ``A`` (k, k); ``b`` (k,) or (k, c).
+    """Solve ``A x = b`` for symmetric positive definite ``A`` (k, k) and ``b`` (k,).
 
     Returns ``(x, ok)``; ``ok`` is False (and ``x`` undefined) when a pivot falls below
     :data:`PIVOT_TOLERANCE` times the largest diagonal entry.
@@ -77,6 +71,25 @@ def cholesky_solve(A, b):
     forward_substitute(L, x)
     back_substitute(L, x)
     return x, True
+
+
+@jit
+def cholesky_solve_columns(A, B):
+    """:func:`cholesky_solve` for a matrix of right-hand sides ``B`` (k, c): ``(X (k, c), ok)``."""
+    k = A.shape[0]
+    L = np.zeros_like(A)
+    X = B.copy()
+    if not cholesky_factor_into(A, L):
+        return X, False
+    col = np.empty(k)
+    for c in range(X.shape[1]):          # one factorisation, one column at a time
+        for i in range(k):
+            col[i] = X[i, c]
+        forward_substitute(L, col)
+        back_substitute(L, col)
+        for i in range(k):
+            X[i, c] = col[i]
+    return X, True
 
 
 @jit

@@ -17,7 +17,7 @@ from coopdyn.algorithms.cframe import (
 from coopdyn.algorithms.kinematics import (
     base_rotation, body_velocities_into, ee_jacobians_into, forward_kinematics,
 )
-from coopdyn.algorithms.dense import cholesky_solve
+from coopdyn.algorithms.dense import cholesky_solve_columns
 from coopdyn.algorithms.momentum import momentum_matrix
 from coopdyn.algorithms.payload import (
     carried_pose, closure_errors_into, grasp_offsets_into, payload_pose, payload_twist,
@@ -186,7 +186,7 @@ def generalized_jacobian_state(bodies, arms, system, x):
     A, mc, hc, Ic = momentum_matrix(bodies, arms, system, Rb, pb, Rw, pw, R_o, p_o)
     I_sys = np.empty((6, 6))
     rigid_inertia_matrix_into(mc[n], hc[n], Ic[n], I_sys)
-    Y, ok = cholesky_solve(I_sys, np.ascontiguousarray(A[:, 6:]))   # SPD: the base has mass
+    Y, ok = cholesky_solve_columns(I_sys, A[:, 6:])   # SPD: the base has mass
     RbT = np.ascontiguousarray(Rb.T)
     y = np.empty(6)
     Vb = np.empty(6)

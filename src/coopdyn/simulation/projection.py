@@ -15,7 +15,7 @@ from coopdyn.algorithms.closure import (
     close_chain_newton, closure_residual, constraint_jacobian, kinetic_metric,
     project_velocity_kernel,
 )
-from coopdyn.algorithms.dense import cholesky_solve
+from coopdyn.algorithms.dense import cholesky_solve_columns
 from coopdyn.algorithms.cframe import ee_twists_c_into
 from coopdyn.algorithms.kinematics import forward_kinematics
 from coopdyn.algorithms.cframe import tree_state
@@ -30,7 +30,7 @@ PROJECTION_FAILED = 2
 def _metric_inverse(bodies, arms, system, q, Rb, pb):
     E, r, Rw, pw, ee_R, ee_p = forward_kinematics(bodies, arms, q, Rb, pb)
     H = kinetic_metric(bodies, arms, system, E, r, Rb, pb, Rw, pw, ee_R, ee_p)
-    Winv, ok = cholesky_solve(H, np.eye(H.shape[0]))
+    Winv, ok = cholesky_solve_columns(H, np.eye(H.shape[0]))
     return Winv
 
 
