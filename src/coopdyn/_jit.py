@@ -4,6 +4,11 @@ Every kernel in coopdyn is a Numba function compiled ahead of first use and cach
 disk (``cache=True``), so a warm start costs only the cache load. Floating-point
 contraction (FMA) and reassociation are allowed; NaN and infinity keep their meaning, so
 faults are still detected.
+
+Kernels copy arrays element by element, never by slice assignment from an array
+(``a[:3] = b``): Numba compiles a formatted shape-error message for each such assignment and
+links it into every caller, which made a cold start several seconds slower. Nor do they
+use ``@`` on 3×3 blocks (BLAS): :mod:`coopdyn.spatial.linalg3` has the written-out products.
 """
 
 from __future__ import annotations
