@@ -132,3 +132,21 @@ def test_python_face_takes_lists_tuples_and_ints():
         assert not any("list" in str(sig) or "int" in str(sig) or "UniTuple" in str(sig)
                        for sig in kernel.signatures), kernel.signatures
     assert sp.homogeneous.py_func(np.eye(3), np.ones(3))[0, 3] == 1.0
+
+
+@given(seeds, seeds, vec3, vec3)
+def test_pose_error_is_the_world_correction_onto_the_target(a, b, p, p_target):
+    T, T_target = sp.homogeneous(rotation(a), p), sp.homogeneous(rotation(b), p_target)
+    e = sp.pose_error(T, T_target)
+    np.testing.assert_allclose(sp.so3_exp(e[:3]) @ T[:3, :3], T_target[:3, :3], atol=1e-12)
+    np.testing.assert_allclose(e[3:], p_target - p, atol=1e-14)
+    assert np.linalg.norm(e[:3]) <= np.pi + 1e-12
+
+
+@given(vec3)
+def test_spatial_inertia_parameters_shift_the_com_inertia(com):
+    Ic = np.diag([0.1, 0.2, 0.3])
+    h, Ibar = sp.spatial_inertia_parameters(2.0, com, Ic)
+    C = sp.skew(com)
+    np.testing.assert_allclose(h, 2.0 * com, atol=0)
+    np.testing.assert_allclose(Ibar, Ic + 2.0 * C @ C.T, atol=1e-13)       # RBDA eq. 2.63

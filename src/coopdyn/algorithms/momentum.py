@@ -92,27 +92,3 @@ def prescribed_momentum(bodies, Rw, pw, m, h, Ib, xi):
         rigid_inertia_apply_into(m[k], h[k], Ib[k], s, f)
         P += f
     return P
-
-
-@jit
-def kinetic_energy(bodies, system, Vb, v, Vo, I_o_world):
-    """Kinetic energy (J) of base, links and payload.
-
-    Vb (6,) base twist, body frame; v (n,6) link velocities, body frame; Vo (6,) payload
-    twist ``[ω; v_com]``, world; I_o_world (3,3) payload inertia about its COM, world axes.
-    """
-    s = system[0]
-    f = np.empty(6)
-    T = 0.0
-    if not s.fixed_base:
-        rigid_inertia_apply_into(s.base_mass, s.base_h, s.base_Ibar, Vb, f)
-        T += Vb @ f
-    for i in range(bodies.shape[0]):
-        b = bodies[i]
-        rigid_inertia_apply_into(b.mass, b.h, b.Ibar, v[i], f)
-        T += v[i] @ f
-    if s.has_payload:
-        w = Vo[:3]
-        u = Vo[3:]
-        T += w @ (I_o_world @ w) + s.payload_mass * (u @ u)
-    return 0.5 * T

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit, jit_inline
-from coopdyn.spatial.rotation import skew, skew_squared
+from coopdyn.spatial.rotation import skew_squared
 
 
 @jit
@@ -142,23 +142,3 @@ def rigid_inertia_matrix_into(m, h, Ibar, out):
     out[3, 0], out[4, 0], out[5, 0] = 0.0, -h2, h1
     out[3, 1], out[4, 1], out[5, 1] = h2, 0.0, -h0
     out[3, 2], out[4, 2], out[5, 2] = -h1, h0, 0.0
-
-
-@jit
-def articulated_inertia_to_parent_add(E, r, I, out):
-    """``out += Xᵀ I X`` for a general symmetric 6×6 inertia ``I`` (B coordinates → A).
-
-    With ``I = [[A, B], [Bᵀ, C]]``, ``A' = Eᵀ A E`` etc. and ``R = r̃``:
-    ``Xᵀ I X = [[A' − B'R + R B'ᵀ − R C' R, B' + R C'], [·ᵀ, C']]``.
-    """
-    Et = np.ascontiguousarray(E.T)
-    A = Et @ np.ascontiguousarray(I[:3, :3]) @ E
-    B = Et @ np.ascontiguousarray(I[:3, 3:]) @ E
-    C = Et @ np.ascontiguousarray(I[3:, 3:]) @ E
-    R = skew(r)
-    top_right = B + R @ C
-    top_left = A - B @ R + R @ B.T - R @ C @ R
-    out[:3, :3] += top_left
-    out[:3, 3:] += top_right
-    out[3:, :3] += top_right.T
-    out[3:, 3:] += C

@@ -123,20 +123,26 @@ def cross_force(v, f):
 def xmat(E, r):
     """The 6×6 motion transform ``X = [[E, 0], [-E r̃, E]]`` from ``(E, r)``."""
     X = np.zeros((6, 6))
-    X[:3, :3] = E
-    X[3:, 3:] = E
-    X[3:, :3] = -E @ skew(r)
+    for i in range(3):
+        for j in range(3):
+            X[i, j] = X[3 + i, 3 + j] = E[i, j]
+        # row i of −E r̃ is −(E[i] × r)
+        X[3 + i, 0] = -(E[i, 1] * r[2] - E[i, 2] * r[1])
+        X[3 + i, 1] = -(E[i, 2] * r[0] - E[i, 0] * r[2])
+        X[3 + i, 2] = -(E[i, 0] * r[1] - E[i, 1] * r[0])
     return X
 
 
 @jit
 def crm(v):
     """6×6 matrix of ``v ×`` on motion vectors (RBDA eq. 2.31); v (6,)."""
-    X = np.zeros((6, 6))
     W = skew(v[:3])
-    X[:3, :3] = W
-    X[3:, 3:] = W
-    X[3:, :3] = skew(v[3:])
+    U = skew(v[3:])
+    X = np.zeros((6, 6))
+    for i in range(3):
+        for j in range(3):
+            X[i, j] = X[3 + i, 3 + j] = W[i, j]
+            X[3 + i, j] = U[i, j]
     return X
 
 
