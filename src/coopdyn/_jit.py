@@ -9,6 +9,7 @@ Kernels copy arrays element by element, never by slice assignment from an array
 (``a[:3] = b``): Numba compiles a formatted shape-error message for each such assignment and
 links it into every caller, which made a cold start several seconds slower. Nor do they
 use ``@`` on 3×3 blocks (BLAS): :mod:`coopdyn.spatial.linalg3` has the written-out products.
+``benchmarks/kernel_lint.py`` lists the lines that break either rule.
 """
 
 from __future__ import annotations

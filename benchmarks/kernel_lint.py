@@ -1,0 +1,67 @@
+"""List the kernel lines that break the two compile-time rules of ``coopdyn._jit``.
+
+1. no slice assignment from an array (``a[:3] = b``, ``X[k] = x``): Numba compiles a
+   formatted shape-error message for each and links it into every caller;
+2. no ``@`` (BLAS) on small blocks: :mod:`coopdyn.spatial.linalg3` has the products.
+
+It walks the typed IR of every kernel that ``coopdyn compile`` reaches, so it compiles from
+an empty cache (a temporary ``NUMBA_CACHE_DIR``): about two minutes on two cores. Prints
+``file:line rule`` per finding and exits 1 if there is any.
+
+    .venv/bin/python benchmarks/kernel_lint.py
+"""
+
+from __future__ import annotations
+
+import importlib
+import operator
+import os
+import pkgutil
+import subprocess
+import sys
+import tempfile
+
+
+def _findings():
+    from numba.core import ir, types
+    from numba.core.registry import CPUDispatcher
+
+    import coopdyn
+    from coopdyn.cli import compile as jobs
+
+    for job in jobs.JOBS:
+        job()
+    found = set()
+    for info in pkgutil.walk_packages(coopdyn.__path__, "coopdyn."):
+        if info.name.endswith("__main__"):
+            continue
+        for obj in vars(importlib.import_module(info.name)).values():
+            if not isinstance(obj, CPUDispatcher):
+                continue
+            for cres in obj.overloads.values():
+                ann = cres.type_annotation
+                for block in getattr(ann, "blocks", {}).values():
+                    for stmt in block.body:
+                        where = f"{stmt.loc.filename.split('src/')[-1]}:{stmt.loc.line}"
+                        if isinstance(stmt, (ir.SetItem, ir.StaticSetItem)) and isinstance(
+                                ann.typemap.get(stmt.value.name), types.Array):
+                            found.add(f"{where} slice assignment from an array")
+                        value = stmt.value if isinstance(stmt, ir.Assign) else None
+                        if (isinstance(value, ir.Expr) and value.op in ("binop", "inplace_binop")
+                                and value.fn in (operator.matmul, operator.imatmul)):
+                            found.add(f"{where} @ (BLAS)")
+    return sorted(found)
+
+
+def main() -> int:
+    if "NUMBA_CACHE_DIR" not in os.environ:          # typed IR exists only for fresh compiles
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            return subprocess.run([sys.executable, __file__], env=env).returncode
+    found = _findings()
+    print("\n".join(found) if found else "no findings")
+    return 1 if found else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
