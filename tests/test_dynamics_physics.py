@@ -61,6 +61,24 @@ def test_heavy_base_approaches_fixed_base(seed, joints):
     assert_rel(floating.payload_acc, fixed.payload_acc, rtol=1e-5, what="payload acc")
 
 
+@pytest.mark.parametrize("seed", [11, 12])
+def test_solved_base_gives_the_same_motion_as_that_base_acceleration_given(seed):
+    """Free-floating ID of an inconsistent q̈ solves a base acceleration; free-flying ID with that
+    acceleration given describes the same motion: same closure residual (non-zero), payload
+    acceleration and torques."""
+    rng = np.random.default_rng(seed)
+    case = make_case(rng, random_description(rng, [7, 6], base="light", gravity=True))
+    s, st = case.system, case.state
+    qdd = rng.normal(size=s.n_joints)
+    solved = cd.inverse_dynamics(s, st, qdd)
+    given = cd.inverse_dynamics(s, st, qdd, base_acc=solved.base_acc)
+    assert np.abs(given.closure_residual).max() > 1e-3
+    assert_rel(solved.closure_residual, given.closure_residual, what="closure residual")
+    assert_rel(solved.payload_acc, given.payload_acc, what="payload acc")
+    assert_rel(solved.tau, given.tau, what="tau")
+    assert_rel(given.base_wrench, np.zeros(6), scale=np.abs(given.tau).max(), what="base wrench")
+
+
 @pytest.mark.parametrize("base", ["light", "fixed"])
 @pytest.mark.parametrize("mode", ["free-floating", "free-flying"])
 def test_consistent_accelerations_realise_the_payload_motion(base, mode):

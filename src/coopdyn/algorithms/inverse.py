@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.cframe import (
     base_motion_to_c, c_to_base, dot6, ee_accelerations_c_into, ee_twists_c_into,
     ee_wrench_to_c_into, tree_state,
@@ -108,6 +108,17 @@ def ee_wrench_terms(bodies, arms, S, ee_p, pb, f_e, tau, f0):
             f0[k] += g[k]
 
 
+@jit_inline
+def rigid_acceleration_add(a0, d0, d1, d2, out):
+    """``out += T(d) a0``: the classical acceleration ``[ω̇; a]`` (6,) at the point ``O + d`` of a
+    rigid motion whose spatial acceleration at ``O`` is ``a0`` (velocity terms unchanged)."""
+    for k in range(3):
+        out[k] += a0[k]
+    out[3] += a0[3] + a0[1] * d2 - a0[2] * d1
+    out[4] += a0[4] + a0[2] * d0 - a0[0] * d2
+    out[5] += a0[5] + a0[0] * d1 - a0[1] * d0
+
+
 @jit
 def closed_chain_inverse(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc, solve_base,
                          base_wrench, f_int):
@@ -166,11 +177,10 @@ def closed_chain_inverse(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc,
         rigid_inertia_matrix_into(m_all[0], h_all, I_all, A)
         da0, ok = cholesky_solve(A, rhs)
         if s.has_payload:
-            for k in range(3):     # a_o += T_o a_0 = [ω̇; a_O + ω̇ × d]
-                a_o[k] += da0[k]
-            a_o[3] += da0[3] + da0[1] * d[2] - da0[2] * d[1]
-            a_o[4] += da0[4] + da0[2] * d[0] - da0[0] * d[2]
-            a_o[5] += da0[5] + da0[0] * d[1] - da0[1] * d[0]
+            rigid_acceleration_add(da0, d[0], d[1], d[2], a_o)           # a_o += T_o a_0
+            for j in range(m):     # and every EE: in C the base acceleration reaches all links as is
+                rigid_acceleration_add(da0, ee_p[j, 0] - pb[0], ee_p[j, 1] - pb[1],
+                                       ee_p[j, 2] - pb[2], ee_acc[j])
         F = np.empty(6)
         for i in range(n):                                   # τ += Sᵀ I^c_i a_0
             rigid_inertia_apply_into(mc[i], hc[i], Ic[i], da0, F)
@@ -178,14 +188,10 @@ def closed_chain_inverse(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc,
         rigid_inertia_apply_into(mc[n], hc[n], Ic[n], da0, F)
         for k in range(6):
             f0[k] += F[k]
-            a0[k] += da0[k]
         ab = c_to_base(Rb, da0)
     if s.has_payload:
         f_e = distribute(offsets, s.grasp_length_sq, payload_wrench(system, I_o, a_o, b_o), f_int)
         ee_wrench_terms(bodies, arms, S, ee_p, pb, f_e, tau, f0)
-        if solve:
-            accelerations_into(bodies, S, v, a0, qd, qdd, a)
-            ee_accelerations_c_into(arms, ee_p, pb, v, a, s.gravity, ee_acc)
         grasp_residual_into(offsets, a_o, v_o, ee_acc, residual)
     return tau, c_to_base(Rb, f0), ab, a_o, f_e, residual
 
