@@ -219,3 +219,17 @@ def test_nonfinite_inputs_are_rejected_by_the_kernels():
         cd.inverse_dynamics(system, state, tau)
     with pytest.raises(ValueError, match="shape"):
         cd.forward_dynamics(system, state, np.zeros(3))
+
+
+def test_dynamics_results_are_read_only():
+    s = cd.examples.load()
+    st = cd.close_chain(s, cd.State.at_rest(s))
+    fd = cd.forward_dynamics(s, st, np.zeros(s.n_joints))
+    inv = cd.inverse_dynamics(s, st, fd.qdd)
+    X = np.tile(st.vector, (2, 1))
+    n = s.n_joints
+    batch = cd.forward_dynamics_batch(s, X[:, 0:3], X[:, 3:7], X[:, 7:13], X[:, 13:13 + n],
+                                      X[:, 13 + n:], np.zeros((2, n)))
+    for array in (fd.qdd, fd.ee_wrenches, inv.tau, inv.base_wrench, batch.qdd):
+        with pytest.raises(ValueError, match="read-only"):
+            array[0] = 1.0
