@@ -222,7 +222,13 @@ def constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd
 
 @jit
 def forward_layout(n, m):
-    """Sizes of the packed forward-dynamics output: ``[base_acc 6, qdd n, payload_acc 6, ee_f 6m, status]``."""
+    """Size of the packed forward-dynamics output ``[base_acc 6, qdd n, payload_acc 6, ee_f 6m, status]``.
+
+    base_acc: the time derivative of the body-frame base twist (zeros for a fixed base);
+    payload_acc ``[ω̇; a_com]`` world; ee_f the wrenches ``[n; f]`` exerted by each EE on the
+    payload (world, about the EE origin); status one of the ``STATUS_*`` codes. Without a
+    payload the arms move independently.
+    """
     return 6 + n + 6 + 6 * m + 1
 
 
@@ -243,25 +249,8 @@ def forward_state_into(bodies, arms, system, x, tau, base_wrench, rhs_extra, out
 
 
 @jit
-def closed_chain_forward(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_extra):
-    """Forward dynamics of the closed chain (Eq. 19–22).
-
-    Returns ``(base_acc (6,), qdd (n,), payload_acc (6,), ee_f (m, 6), status)``:
-    base_acc the time derivative of the body-frame base twist (zeros for a fixed base),
-    payload_acc ``[ω̇; a_com]`` world, ee_f the wrenches ``[n; f]`` exerted by each EE on the
-    payload (world, about the EE origin). Without a payload the arms move independently.
-    """
-    n = bodies.shape[0]
-    m = arms.shape[0]
-    out = np.empty(forward_layout(n, m))
-    forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_extra, out)
-    return (out[:6], out[6:6 + n], out[6 + n:12 + n], out[12 + n:12 + n + 6 * m].reshape(m, 6),
-            int(out[-1]))
-
-
-@jit
 def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_extra, out):
-    """:func:`closed_chain_forward` writing the packed result (:func:`forward_layout`) into ``out``."""
+    """Forward dynamics of the closed chain (Eq. 19–22), packed into ``out`` (:func:`forward_layout`)."""
     n = bodies.shape[0]
     m = arms.shape[0]
     s = system[0]

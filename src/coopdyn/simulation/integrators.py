@@ -13,7 +13,9 @@ import numpy as np
 
 from coopdyn._jit import jit, jit_inline, jit_uncached
 from coopdyn.algorithms.baumgarte import baumgarte_rhs
-from coopdyn.algorithms.constrained import STATUS_OK, STATUS_REDUNDANT, closed_chain_forward
+from coopdyn.algorithms.constrained import (
+    STATUS_NONFINITE, STATUS_OK, STATUS_REDUNDANT, forward_layout, forward_state_into,
+)
 from coopdyn.algorithms.kinematics import base_rotation
 from coopdyn.simulation.profile import profile_value
 from coopdyn.spatial.linalg3 import all_finite
@@ -38,17 +40,17 @@ def unpack(x, n):
 def derivative(bodies, arms, system, x, tau, base_wrench, kp, kd):
     """``(ẋ (13+2n,), payload_acc (6,), ee_f (m,6), fd status)`` of the closed chain at ``x``."""
     n = bodies.shape[0]
-    if not (all_finite(x) and all_finite(tau) and all_finite(base_wrench)):
-        return np.full_like(x, np.nan), np.zeros(6), np.zeros((arms.shape[0], 6)), NONFINITE_INPUT
+    m = arms.shape[0]
+    extra = np.empty(0)               # not a global: those are read-only to Numba
+    if (kp != 0.0 or kd != 0.0) and system[0].has_payload and all_finite(x):
+        extra = baumgarte_rhs(bodies, arms, system, x, kp, kd)
+    out = np.empty(forward_layout(n, m))
+    forward_state_into(bodies, arms, system, x, tau, base_wrench, extra, out)
+    status = int(out[-1])
+    if status == STATUS_NONFINITE:
+        return np.full_like(x, np.nan), np.zeros(6), np.zeros((m, 6)), NONFINITE_INPUT
     pb, quat, Vb, q, qd = unpack(x, n)
     Rb = base_rotation(quat)
-    extra = np.empty(0)               # not a global: those are read-only to Numba
-    if (kp != 0.0 or kd != 0.0) and system[0].has_payload:
-        extra = baumgarte_rhs(bodies, arms, system, x, kp, kd)
-    ab, qdd, a_o, f_e, status = closed_chain_forward(bodies, arms, system, q, qd, Rb,
-                                                     np.ascontiguousarray(pb),
-                                                     np.ascontiguousarray(Vb), tau, base_wrench,
-                                                     extra)
     xd = np.empty_like(x)
     for k in range(3):
         xd[k] = Rb[k, 0] * Vb[3] + Rb[k, 1] * Vb[4] + Rb[k, 2] * Vb[5]
@@ -59,11 +61,11 @@ def derivative(bodies, arms, system, x, tau, base_wrench, kp, kd):
     xd[5] = 0.5 * (w0 * w[2] + x0 * w[1] - y0 * w[0])
     xd[6] = -0.5 * (x0 * w[0] + y0 * w[1] + z0 * w[2])
     for k in range(6):
-        xd[7 + k] = ab[k]
+        xd[7 + k] = out[k]                                   # V̇_b
     for i in range(n):
         xd[13 + i] = qd[i]
-        xd[13 + n + i] = qdd[i]
-    return xd, a_o, f_e, status
+        xd[13 + n + i] = out[6 + i]                          # q̈
+    return xd, out[6 + n:12 + n], out[12 + n:12 + n + 6 * m].reshape(m, 6), status
 
 
 @jit
