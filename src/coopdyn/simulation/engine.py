@@ -52,12 +52,12 @@ def _profile_arrays(base_wrench):
     """(times, values, mode, callable or None) of the base-wrench argument."""
     if base_wrench is None:
         return np.zeros(0), np.zeros((0, 6)), 0, None
-    if isinstance(base_wrench, WrenchProfile):
-        return base_wrench.times, base_wrench.values, base_wrench.mode, None
-    if callable(base_wrench):
+    if callable(base_wrench) and not isinstance(base_wrench, WrenchProfile):
         return np.zeros(0), np.zeros((0, 6)), 0, base_wrench
-    p = WrenchProfile.constant(base_wrench)
-    return p.times, p.values, p.mode, None
+    p = base_wrench if isinstance(base_wrench, WrenchProfile) else WrenchProfile.constant(base_wrench)
+    # writeable copies of the profile's read-only arrays: a read-only array is another type
+    # to the compiled loop, which would then compile a second rk4_run (about 15 s)
+    return np.array(p.times), np.array(p.values), p.mode, None
 
 
 def _controller_output(controller, t, state, n):
