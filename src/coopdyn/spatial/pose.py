@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.spatial.linalg3 import matmul3_abt_into
+from coopdyn.spatial.linalg3 import matmul3_abt_into, matvec3_add_into
 from coopdyn.spatial.rotation import skew, skew_squared, so3_exp, so3_log
 
 
@@ -63,10 +63,6 @@ def se3_exp(xi):
         a = (1.0 - np.cos(theta)) / (theta * theta)
         b = (theta - np.sin(theta)) / (theta * theta * theta)
     V = np.eye(3) + a * skew(w) + b * skew_squared(w)
-    R = so3_exp(w)
-    T = np.eye(4)
-    for i in range(3):
-        for j in range(3):
-            T[i, j] = R[i, j]
-        T[i, 3] = V[i, 0] * v[0] + V[i, 1] * v[1] + V[i, 2] * v[2]
-    return T
+    t = np.zeros(3)
+    matvec3_add_into(V, v, 1.0, t)                          # t = V v
+    return homogeneous(so3_exp(w), t)
