@@ -56,27 +56,35 @@ def rotate_inertia_into(m, h_b, Ib_b, R, p, h, Ib, T):
 
 
 @jit
+def joint_motions_into(bodies, Rw, pw, pb, S):
+    """Joint motions ``S`` (n, 6) in ``C``: ``[z; d × z]`` (revolute) or ``[0; z]``, ``d = p_i − p_b``."""
+    for i in range(bodies.shape[0]):
+        d0, d1, d2 = pw[i, 0] - pb[0], pw[i, 1] - pb[1], pw[i, 2] - pb[2]
+        z0, z1, z2 = Rw[i, 0, 2], Rw[i, 1, 2], Rw[i, 2, 2]
+        if bodies[i].joint_type == REVOLUTE:
+            S[i, 0], S[i, 1], S[i, 2] = z0, z1, z2
+            S[i, 3] = d1 * z2 - d2 * z1
+            S[i, 4] = d2 * z0 - d0 * z2
+            S[i, 5] = d0 * z1 - d1 * z0
+        else:
+            S[i, 0], S[i, 1], S[i, 2] = 0.0, 0.0, 0.0
+            S[i, 3], S[i, 4], S[i, 5] = z0, z1, z2
+
+
+@jit
 def c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib):
     """Joint motions ``S`` (n, 6) and inertias ``(mass (n+1,), h (n+1, 3), Ib (n+1, 3, 3))`` in ``C``.
 
     Entry ``n`` of the inertias is the base (zero mass for a fixed base).
     """
     n = bodies.shape[0]
+    joint_motions_into(bodies, Rw, pw, pb, S)
     d = np.empty(3)
     T = np.empty((3, 3))
     for i in range(n):
         b = bodies[i]
         for k in range(3):
             d[k] = pw[i, k] - pb[k]
-        z0, z1, z2 = Rw[i, 0, 2], Rw[i, 1, 2], Rw[i, 2, 2]
-        if b.joint_type == REVOLUTE:
-            S[i, 0], S[i, 1], S[i, 2] = z0, z1, z2
-            S[i, 3] = d[1] * z2 - d[2] * z1
-            S[i, 4] = d[2] * z0 - d[0] * z2
-            S[i, 5] = d[0] * z1 - d[1] * z0
-        else:
-            S[i, 0], S[i, 1], S[i, 2] = 0.0, 0.0, 0.0
-            S[i, 3], S[i, 4], S[i, 5] = z0, z1, z2
         mass[i] = b.mass
         rotate_inertia_into(b.mass, b.h, b.Ibar, Rw[i], d, h[i], Ib[i], T)
     s = system[0]

@@ -49,14 +49,16 @@ STATUS_NONFINITE = 3  # NaN or infinite inputs
 
 
 @jit
-def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, j, K, F0):
-    """Add arm ``j``'s own block of ``Λ⁻¹`` to ``K`` (6m, 6m) and leave its base propagator in ``F0``.
+def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, j, K, F):
+    """Add arm ``j``'s own block of ``Λ⁻¹`` to ``K`` (6m, 6m) and leave its base propagator in ``F``.
 
     Row ``c`` of ``F`` (6, 6) is the ``c``-th unit world wrench at EE ``j`` (moments, then
-    forces, about the EE origin) about ``O``, as it reaches the current body; ``F0`` (6, 6)
-    receives it at the base.
+    forces, about the EE origin) about ``O``, as it reaches the current body; on return, as
+    it reaches the base.
     """
-    F = np.zeros((6, 6))
+    for a in range(6):
+        for c in range(6):
+            F[a, c] = 0.0
     d0, d1, d2 = ee_p[j, 0] - pb[0], ee_p[j, 1] - pb[1], ee_p[j, 2] - pb[2]
     for c in range(3):                   # [e_c; 0] and [d × e_c; e_c]
         F[c, c] = 1.0
@@ -84,7 +86,6 @@ def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, j, K, F0):
     for a in range(6):                   # mirror the upper triangle of the diagonal block
         for c in range(a + 1, 6):
             K[o + c, o + a] = K[o + a, o + c]
-    copy_into(F, F0)
 
 
 @jit
@@ -183,13 +184,16 @@ def payload_terms(arms, system, ee_R, ee_p, ee_V):
 
 
 @jit
-def constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd):
+def constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd, dpA, da):
     """``Δν̇ = −H⁻¹ Jᵀ f_e`` by an ABA bias sweep with the payload's reaction on the EEs.
 
-    Returns the base part (6,) in ``C`` and fills ``dqdd`` (n,).
+    Returns the base part (6,) in ``C`` and fills ``dqdd`` (n,); ``dpA`` and ``da`` (n, 6)
+    are scratch (their contents are overwritten).
     """
     n = bodies.shape[0]
-    dpA = np.zeros((n, 6))
+    for i in range(n):
+        for k in range(6):
+            dpA[i, k] = 0.0
     dpA0 = np.zeros(6)
     du = np.empty(n)
     for j in range(arms.shape[0]):       # pᴬ holds −f_ext, and f_ext = −f_e
@@ -209,7 +213,6 @@ def constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd
             da0[k] = -dpA0[k]
         forward_substitute(L0, da0)
         back_substitute(L0, da0)
-    da = np.empty((n, 6))
     for i in range(n):
         p = bodies[i].parent
         for k in range(6):
@@ -262,14 +265,12 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     a = np.empty((n, 6))
     D = np.empty(n)
     u = np.empty(n)
-    qdd = np.empty(n)
     dqdd = np.empty(n)
     IA0 = np.empty((6, 6))
     L0 = np.zeros((6, 6))
     pA0 = np.empty(6)
     K = np.zeros((6 * m, 6 * m))
     rhs = np.empty(6 * m)
-    S6 = np.ones(6 * m)
     acc = np.empty((m, 6))
     ee_V = np.empty((m, 6))
     F0 = np.empty((m, 6, 6))
@@ -282,9 +283,7 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
         out[-1] = STATUS_SINGULAR_MASS
         return
     a0 = base_response(system, L0, pA0)
-    aba_outward(bodies, S, c, U, D, u, a0, a, qdd)
-    for i in range(n):
-        out[6 + i] = qdd[i]
+    aba_outward(bodies, S, c, U, D, u, a0, a, out[6:6 + n])
     if not s.has_payload:
         copy_into(true_base_acceleration(system, Rb, a0), out[:6])
         out[-1] = STATUS_OK
@@ -306,19 +305,19 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     for i in range(rhs_extra.shape[0]):                      # e.g. Baumgarte terms
         rhs[i] += rhs_extra[i]
     ell = np.sqrt(s.grasp_length_sq)
-    for j in range(m):                                        # f_e = S g: g in N throughout
-        S6[6 * j], S6[6 * j + 1], S6[6 * j + 2] = ell, ell, ell
-    for i in range(6 * m):
-        rhs[i] *= S6[i]
-        for k in range(6 * m):
-            K[i, k] *= S6[i] * S6[k]
+    for i in range(6 * m):                                    # f_e = diag(ℓ 1, 1, …) g: g in N
+        si = ell if i % 6 < 3 else 1.0
+        rhs[i] *= si
+        for kb in range(m):
+            for c in range(6):
+                K[i, 6 * kb + c] *= si * (ell if c < 3 else 1.0)
     g, regular = spd_solve(K, rhs)
     f_e = out[12 + n:12 + n + 6 * m].reshape(m, 6)
     for j in range(m):
         for k in range(6):
-            f_e[j, k] = S6[6 * j + k] * g[6 * j + k]
-    # 3. constrained correction
-    da0 = constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd)
+            f_e[j, k] = (ell if k < 3 else 1.0) * g[6 * j + k]
+    # 3. constrained correction (pA and a are free now: scratch)
+    da0 = constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd, pA, a)
     for i in range(n):
         out[6 + i] += dqdd[i]
     fo = np.zeros(6)

@@ -76,6 +76,13 @@ def wrench_at(times, values, mode, t):
     return profile_value(times, values, mode, t)
 
 
+@jit_inline
+def stage_into(x, h, k, out):
+    """``out = x + h k``: an RK stage state, without temporaries."""
+    for i in range(x.shape[0]):
+        out[i] = x[i] + h * k[i]
+
+
 @jit
 def rk4_step(bodies, arms, system, x, t, dt, tau, fb_extra, wtimes, wvalues, wmode, kp, kd,
              project, proj_tol, fail_tol, allow_redundant):
@@ -88,18 +95,25 @@ def rk4_step(bodies, arms, system, x, t, dt, tau, fb_extra, wtimes, wvalues, wmo
     f0 = wrench_at(wtimes, wvalues, wmode, t) + fb_extra
     fh = wrench_at(wtimes, wvalues, wmode, t + 0.5 * dt) + fb_extra
     f1 = wrench_at(wtimes, wvalues, wmode, t + dt) + fb_extra
+    y = np.empty_like(x)
     k1, a_o, f_e, s1 = derivative(bodies, arms, system, x, tau, f0, kp, kd)
-    k2, _, _, s2 = derivative(bodies, arms, system, x + 0.5 * dt * k1, tau, fh, kp, kd)
-    k3, _, _, s3 = derivative(bodies, arms, system, x + 0.5 * dt * k2, tau, fh, kp, kd)
-    k4, _, _, s4 = derivative(bodies, arms, system, x + dt * k3, tau, f1, kp, kd)
+    stage_into(x, 0.5 * dt, k1, y)
+    k2, _, _, s2 = derivative(bodies, arms, system, y, tau, fh, kp, kd)
+    stage_into(x, 0.5 * dt, k2, y)
+    k3, _, _, s3 = derivative(bodies, arms, system, y, tau, fh, kp, kd)
+    stage_into(x, dt, k3, y)
+    k4, _, _, s4 = derivative(bodies, arms, system, y, tau, f1, kp, kd)
     status = OK
     for s in (s1, s2, s3, s4):
         if s == NONFINITE_INPUT:
             return x, NAN, k1, a_o, f_e, f0
         if s != STATUS_OK and not (s == STATUS_REDUNDANT and allow_redundant):
             status = SINGULAR
-    x_next = x + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    if not np.all(np.isfinite(x_next)):
+    x_next = np.empty_like(x)
+    h = dt / 6.0
+    for i in range(x.shape[0]):
+        x_next[i] = x[i] + h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    if not all_finite(x_next):
         return x_next, NAN, k1, a_o, f_e, f0
     if status != OK:
         return x_next, status, k1, a_o, f_e, f0

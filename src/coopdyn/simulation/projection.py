@@ -16,9 +16,10 @@ from coopdyn.algorithms.closure import (
     project_velocity_kernel,
 )
 from coopdyn.algorithms.dense import cholesky_solve_columns
-from coopdyn.algorithms.cframe import ee_twists_c_into
+from coopdyn.algorithms.cframe import (
+    base_motion_to_c, c_velocities_into, ee_twists_c_into, joint_motions_into,
+)
 from coopdyn.algorithms.kinematics import forward_kinematics
-from coopdyn.algorithms.cframe import tree_state
 from coopdyn.spatial.rotation import quat_to_rotation, rotation_to_quat
 
 PROJECTION_SKIPPED = 0
@@ -35,21 +36,25 @@ def _metric_inverse(bodies, arms, system, q, Rb, pb):
 
 
 @jit
-def relative_twist_error(bodies, arms, system, Rb, pb, Vb, q, qd):
+def relative_twist_error(bodies, arms, Rb, pb, Vb, qd, Rw, pw, ee_p):
     """Largest entry of ``G ν``: each EE's twist relative to arm 0's carried to it (rad/s, m/s).
 
     The same residual as :func:`coopdyn.algorithms.closure.constraint_jacobian` gives, from the
-    EE twists alone (no Jacobian is built).
+    EE twists alone (no Jacobian is built), at the body frames ``Rw, pw`` and EE positions ``ee_p``.
     """
+    n = bodies.shape[0]
     m = arms.shape[0]
-    Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(bodies, arms, system, q, qd, Rb, pb, Vb)
+    S = np.empty((n, 6))
+    joint_motions_into(bodies, Rw, pw, pb, S)
+    v = np.empty((n, 6))
+    c_velocities_into(bodies, S, base_motion_to_c(Rb, Vb), qd, v)
     ee_V = np.empty((m, 6))
     ee_twists_c_into(arms, ee_p, pb, v, ee_V)
     w = ee_V[0, :3]
     worst = 0.0
+    rel = np.empty(6)
     for j in range(1, m):
         d0, d1, d2 = ee_p[j, 0] - ee_p[0, 0], ee_p[j, 1] - ee_p[0, 1], ee_p[j, 2] - ee_p[0, 2]
-        rel = np.empty(6)
         for k in range(3):
             rel[k] = ee_V[j, k] - w[k]
         rel[3] = ee_V[j, 3] - ee_V[0, 3] - (w[1] * d2 - w[2] * d1)
@@ -99,7 +104,7 @@ def project_state(bodies, arms, system, x, tol, fail_tol):
     for k in range(nb + n):
         nu[k] = y[_rate_index(k, nb, n)]
     scale = max(1e-3, np.max(np.abs(nu)))
-    if relative_twist_error(bodies, arms, system, Rb, pb, y[7:13], y[13:13 + n], y[13 + n:]) > tol * scale:
+    if relative_twist_error(bodies, arms, Rb, pb, y[7:13], y[13 + n:], Rw, pw, ee_p) > tol * scale:
         G = constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p)
         Winv = _metric_inverse(bodies, arms, system, q, Rb, pb)
         nu = project_velocity_kernel(G, Winv, nu)
