@@ -21,18 +21,19 @@ from coopdyn.algorithms.cframe import (
 from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
 from coopdyn.spatial.inertia import rigid_bias_add_into, rigid_inertia_matrix_into
 from coopdyn.algorithms.kinematics import base_rotation
-from coopdyn.spatial.linalg3 import all_finite, zero_fill
+from coopdyn.spatial.linalg3 import all_finite
 
 
 @jit
 def aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, fb_c, ee_p, pb, ee_f,
-               IA, pA, c, U, D, u, IA0, pA0):
+               IA, pA, c, U, D, u):
     """Passes 1 and 2 of the ABA in ``C`` (gravity-free).
 
-    Fills articulated inertias ``IA`` (n,6,6), bias forces ``pA`` (n,6), velocity products
-    ``c`` (n,6), ``U = IA S`` (n,6), ``D`` (n,), ``u`` (n,), and the base's ``IA0`` (6,6),
-    ``pA0`` (6,) (zero for a fixed base). fb_c (6,) base wrench in ``C``; ee_f (m,6) world
-    EE wrenches on the payload, or (0,6).
+    Fills articulated inertias ``IA`` (n+1,6,6), bias forces ``pA`` (n+1,6) — entry ``n`` is
+    the base (zero for a fixed base) — velocity products ``c`` (n,6), ``U = IA S`` (n,6),
+    ``D`` (n,) and ``u`` (n,). fb_c (6,) base wrench in ``C``; ee_f (m,6) world EE wrenches
+    on the payload, or (0,6). The base has a slot of its own so that the inward sweep indexes
+    its target instead of choosing between two arrays (which costs reference counting).
     """
     n = bodies.shape[0]
     s = system[0]
@@ -40,43 +41,42 @@ def aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, fb_c, ee_p,
     for i in range(n):
         joint_velocity_product_into(v[i], S[i], qd[i], c[i])
         rigid_inertia_matrix_into(mass[i], h[i], Ib[i], IA[i])
-        zero_fill(pA[i])
+        for k in range(6):
+            pA[i, k] = 0.0
         rigid_bias_add_into(mass[i], h[i], Ib[i], v[i], pA[i])
     for j in range(ee_f.shape[0]):                         # f_ext = −f_e on each tip
         ee_wrench_to_c_into(ee_p, pb, ee_f, j, 1.0, pA[arms[j].last])
-    zero_fill(IA0)
-    zero_fill(pA0)
-    if not s.fixed_base:
-        rigid_inertia_matrix_into(mass[n], h[n], Ib[n], IA0)
-        rigid_bias_add_into(mass[n], h[n], Ib[n], v0, pA0)
+    for a in range(6):
+        pA[n, a] = 0.0
         for k in range(6):
-            pA0[k] -= fb_c[k]
+            IA[n, a, k] = 0.0
+    if not s.fixed_base:
+        rigid_inertia_matrix_into(mass[n], h[n], Ib[n], IA[n])
+        rigid_bias_add_into(mass[n], h[n], Ib[n], v0, pA[n])
+        for k in range(6):
+            pA[n, k] -= fb_c[k]
     for i in range(n - 1, -1, -1):
-        Ii = IA[i]
-        Si = S[i]
         for a in range(6):
-            U[i, a] = (Ii[a, 0] * Si[0] + Ii[a, 1] * Si[1] + Ii[a, 2] * Si[2]
-                       + Ii[a, 3] * Si[3] + Ii[a, 4] * Si[4] + Ii[a, 5] * Si[5])
-        D[i] = dot6(Si, U[i])
-        u[i] = tau[i] - dot6(Si, pA[i])
+            U[i, a] = (IA[i, a, 0] * S[i, 0] + IA[i, a, 1] * S[i, 1] + IA[i, a, 2] * S[i, 2]
+                       + IA[i, a, 3] * S[i, 3] + IA[i, a, 4] * S[i, 4] + IA[i, a, 5] * S[i, 5])
+        D[i] = dot6(S[i], U[i])
+        u[i] = tau[i] - dot6(S[i], pA[i])
         inv = 1.0 / D[i]
-        Uc = dot6(U[i], c[i]) * inv
-        g = u[i] * inv
+        g = (u[i] - dot6(U[i], c[i])) * inv
         for a in range(6):                                 # pa = pA + Ia c + U u / D
-            t = pA[i, a] + U[i, a] * (g - Uc)
+            t = pA[i, a] + U[i, a] * g
             for k in range(6):
-                t += Ii[a, k] * c[i, k]
+                t += IA[i, a, k] * c[i, k]
             pa[a] = t
         p = bodies[i].parent
         if p < 0 and s.fixed_base:
             continue
-        Ip = IA0 if p < 0 else IA[p]
-        pp = pA0 if p < 0 else pA[p]
+        t = n if p < 0 else p
         for a in range(6):                                 # parent += Ia = IA − U Uᵀ / D
             Ua = U[i, a] * inv
             for k in range(6):
-                Ip[a, k] += Ii[a, k] - Ua * U[i, k]
-            pp[a] += pa[a]
+                IA[t, a, k] += IA[i, a, k] - Ua * U[i, k]
+            pA[t, a] += pa[a]
 
 
 @jit
@@ -136,19 +136,17 @@ def aba(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, ee_f):
     """
     n = bodies.shape[0]
     Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(bodies, arms, system, q, qd, Rb, pb, Vb)
-    IA = np.empty((n, 6, 6))
-    pA = np.empty((n, 6))
+    IA = np.empty((n + 1, 6, 6))
+    pA = np.empty((n + 1, 6))
     c = np.empty((n, 6))
     U = np.empty((n, 6))
     D = np.empty(n)
     u = np.empty(n)
-    IA0 = np.empty((6, 6))
-    pA0 = np.empty(6)
     L0 = np.zeros((6, 6))
     aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
-               base_motion_to_c(Rb, base_wrench), ee_p, pb, ee_f, IA, pA, c, U, D, u, IA0, pA0)
-    base_factor(system, IA0, L0)
-    a0 = base_response(system, L0, pA0)
+               base_motion_to_c(Rb, base_wrench), ee_p, pb, ee_f, IA, pA, c, U, D, u)
+    base_factor(system, IA[n], L0)
+    a0 = base_response(system, L0, pA[n])
     a = np.empty((n, 6))
     qdd = np.empty(n)
     aba_outward(bodies, S, c, U, D, u, a0, a, qdd)

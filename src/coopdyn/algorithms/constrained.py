@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.aba import (
     aba_inward, aba_outward, base_factor, base_response, true_base_acceleration,
 )
@@ -49,43 +49,42 @@ STATUS_NONFINITE = 3  # NaN or infinite inputs
 
 
 @jit
-def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, j, K, F):
-    """Add arm ``j``'s own block of ``Λ⁻¹`` to ``K`` (6m, 6m) and leave its base propagator in ``F``.
+def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0):
+    """Add every arm's own block of ``Λ⁻¹`` to ``K`` (6m, 6m) and leave its base propagators in ``F0``.
 
-    Row ``c`` of ``F`` (6, 6) is the ``c``-th unit world wrench at EE ``j`` (moments, then
-    forces, about the EE origin) about ``O``, as it reaches the current body; on return, as
-    it reaches the base.
+    Row ``c`` of ``F0[j]`` (6, 6) is the ``c``-th unit world wrench at EE ``j`` (moments, then
+    forces, about the EE origin) about ``O``, as it reaches the current body of arm ``j``; on
+    return, as it reaches the base. Indexed, not sliced: views in these loops cost
+    reference counting.
     """
-    for a in range(6):
-        for c in range(6):
-            F[a, c] = 0.0
-    d0, d1, d2 = ee_p[j, 0] - pb[0], ee_p[j, 1] - pb[1], ee_p[j, 2] - pb[2]
-    for c in range(3):                   # [e_c; 0] and [d × e_c; e_c]
-        F[c, c] = 1.0
-        F[3 + c, 3 + c] = 1.0
-    F[3, 1], F[3, 2] = d2, -d1
-    F[4, 0], F[4, 2] = -d2, d0
-    F[5, 0], F[5, 1] = d1, -d0
-    o = 6 * j
     w = np.empty(6)
-    i = arms[j].last
-    while i >= 0:
-        Si = S[i]
-        Ui = U[i]
-        inv = 1.0 / D[i]
-        for c in range(6):
-            w[c] = (F[c, 0] * Si[0] + F[c, 1] * Si[1] + F[c, 2] * Si[2]
-                    + F[c, 3] * Si[3] + F[c, 4] * Si[4] + F[c, 5] * Si[5])
+    for j in range(arms.shape[0]):
         for a in range(6):
-            wa = w[a] * inv
-            for c in range(a, 6):
-                K[o + a, o + c] += wa * w[c]
-            for k in range(6):
-                F[a, k] -= wa * Ui[k]
-        i = bodies[i].parent
-    for a in range(6):                   # mirror the upper triangle of the diagonal block
-        for c in range(a + 1, 6):
-            K[o + c, o + a] = K[o + a, o + c]
+            for c in range(6):
+                F0[j, a, c] = 1.0 if a == c else 0.0     # [e_c; 0] and [d × e_c; e_c]
+        d0, d1, d2 = ee_p[j, 0] - pb[0], ee_p[j, 1] - pb[1], ee_p[j, 2] - pb[2]
+        F0[j, 3, 1], F0[j, 3, 2] = d2, -d1
+        F0[j, 4, 0], F0[j, 4, 2] = -d2, d0
+        F0[j, 5, 0], F0[j, 5, 1] = d1, -d0
+        o = 6 * j
+        i = arms[j].last
+        while i >= 0:
+            inv = 1.0 / D[i]
+            for c in range(6):
+                t = 0.0
+                for k in range(6):
+                    t += F0[j, c, k] * S[i, k]
+                w[c] = t
+            for a in range(6):
+                wa = w[a] * inv
+                for c in range(a, 6):
+                    K[o + a, o + c] += wa * w[c]
+                for k in range(6):
+                    F0[j, a, k] -= wa * U[i, k]
+            i = bodies[i].parent
+        for a in range(6):               # mirror the upper triangle of the diagonal block
+            for c in range(a + 1, 6):
+                K[o + c, o + a] = K[o + a, o + c]
 
 
 @jit
@@ -187,14 +186,13 @@ def payload_terms(arms, system, ee_R, ee_p, ee_V):
 def constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd, dpA, da):
     """``Δν̇ = −H⁻¹ Jᵀ f_e`` by an ABA bias sweep with the payload's reaction on the EEs.
 
-    Returns the base part (6,) in ``C`` and fills ``dqdd`` (n,); ``dpA`` and ``da`` (n, 6)
-    are scratch (their contents are overwritten).
+    Returns the base part (6,) in ``C`` and fills ``dqdd`` (n,); ``dpA`` (n+1, 6, entry n
+    the base) and ``da`` (n, 6) are scratch (their contents are overwritten).
     """
     n = bodies.shape[0]
-    for i in range(n):
+    for i in range(n + 1):
         for k in range(6):
             dpA[i, k] = 0.0
-    dpA0 = np.zeros(6)
     du = np.empty(n)
     for j in range(arms.shape[0]):       # pᴬ holds −f_ext, and f_ext = −f_e
         ee_wrench_to_c_into(ee_p, pb, f_e, j, 1.0, dpA[arms[j].last])
@@ -204,13 +202,13 @@ def constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd
         p = bodies[i].parent
         if p < 0 and system[0].fixed_base:
             continue
-        target = dpA0 if p < 0 else dpA[p]
+        t = n if p < 0 else p
         for k in range(6):
-            target[k] += dpA[i, k] + U[i, k] * g
+            dpA[t, k] += dpA[i, k] + U[i, k] * g
     da0 = np.zeros(6)
     if not system[0].fixed_base:
         for k in range(6):
-            da0[k] = -dpA0[k]
+            da0[k] = -dpA[n, k]
         forward_substitute(L0, da0)
         back_substitute(L0, da0)
     for i in range(n):
@@ -251,24 +249,22 @@ def forward_state_into(bodies, arms, system, x, tau, base_wrench, rhs_extra, out
                  x[0:3], x[7:13], tau, base_wrench, rhs_extra, out)
 
 
-@jit
+@jit_inline
 def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_extra, out):
     """Forward dynamics of the closed chain (Eq. 19–22), packed into ``out`` (:func:`forward_layout`)."""
     n = bodies.shape[0]
     m = arms.shape[0]
     s = system[0]
     Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(bodies, arms, system, q, qd, Rb, pb, Vb)
-    IA = np.empty((n, 6, 6))
-    pA = np.empty((n, 6))
+    IA = np.empty((n + 1, 6, 6))                 # entry n: the base
+    pA = np.empty((n + 1, 6))
     c = np.empty((n, 6))
     U = np.empty((n, 6))
     a = np.empty((n, 6))
     D = np.empty(n)
     u = np.empty(n)
     dqdd = np.empty(n)
-    IA0 = np.empty((6, 6))
     L0 = np.zeros((6, 6))
-    pA0 = np.empty(6)
     K = np.zeros((6 * m, 6 * m))
     rhs = np.empty(6 * m)
     acc = np.empty((m, 6))
@@ -277,12 +273,11 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     zero_fill(out)
     # 1. open chain
     aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
-               base_motion_to_c(Rb, base_wrench), ee_p, pb, np.empty((0, 6)), IA, pA, c, U, D, u,
-               IA0, pA0)
-    if not base_factor(system, IA0, L0):
+               base_motion_to_c(Rb, base_wrench), ee_p, pb, np.empty((0, 6)), IA, pA, c, U, D, u)
+    if not base_factor(system, IA[n], L0):
         out[-1] = STATUS_SINGULAR_MASS
         return
-    a0 = base_response(system, L0, pA0)
+    a0 = base_response(system, L0, pA[n])
     aba_outward(bodies, S, c, U, D, u, a0, a, out[6:6 + n])
     if not s.has_payload:
         copy_into(true_base_acceleration(system, Rb, a0), out[:6])
@@ -293,8 +288,7 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     for j in range(m):
         for k in range(6):
             rhs[6 * j + k] = acc[j, k]
-    for j in range(m):
-        arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, j, K, F0[j])
+    arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0)
     if not s.fixed_base:
         base_coupling_into(L0, F0, K)
     ee_twists_c_into(arms, ee_p, pb, v, ee_V)

@@ -65,14 +65,16 @@ def world_poses_into(bodies, E, r, Rb, pb, Rw, pw):
     """World poses ``(Rw, pw)`` of all bodies from the base pose ``(Rb, pb)``."""
     for i in range(bodies.shape[0]):
         p = bodies[i].parent
-        Rp = Rb if p < 0 else Rw[p]
-        pp = pb if p < 0 else pw[p]
         Ei = E[i]
         ri = r[i]
-        for a in range(3):
+        for a in range(3):       # the parent's rows as scalars (see world_frames_into)
+            if p < 0:
+                r0, r1, r2, o = Rb[a, 0], Rb[a, 1], Rb[a, 2], pb[a]
+            else:
+                r0, r1, r2, o = Rw[p, a, 0], Rw[p, a, 1], Rw[p, a, 2], pw[p, a]
             for c in range(3):
-                Rw[i, a, c] = Rp[a, 0] * Ei[c, 0] + Rp[a, 1] * Ei[c, 1] + Rp[a, 2] * Ei[c, 2]
-            pw[i, a] = pp[a] + Rp[a, 0] * ri[0] + Rp[a, 1] * ri[1] + Rp[a, 2] * ri[2]
+                Rw[i, a, c] = r0 * Ei[c, 0] + r1 * Ei[c, 1] + r2 * Ei[c, 2]
+            pw[i, a] = o + r0 * ri[0] + r1 * ri[1] + r2 * ri[2]
 
 
 @jit
@@ -100,25 +102,27 @@ def frames_into(bodies, arms, q, Rb, pb, E, r, Rw, pw, ee_R, ee_p):
 def world_frames_into(bodies, arms, q, Rb, pb, Rw, pw, ee_R, ee_p):
     """World poses of all bodies and end-effectors directly: ``R_i = R_p P_i Rot_z(q_i)``.
 
-    The same poses as :func:`frames_into` without keeping the parent transforms.
+    The same poses as :func:`frames_into` without keeping the parent transforms. The parent's
+    rows are read as scalars: choosing between two arrays would cost reference counting.
     """
     for i in range(bodies.shape[0]):
         b = bodies[i]
         p = b.parent
-        Rp = Rb if p < 0 else Rw[p]
-        pp = pb if p < 0 else pw[p]
         P = b.placement_R
         t = b.placement_p
         revolute = b.joint_type == REVOLUTE
         c = np.cos(q[i]) if revolute else 1.0
         s = np.sin(q[i]) if revolute else 0.0
         slide = 0.0 if revolute else q[i]
-        # T = R_p P (world axes of the joint frame at q = 0), then Rot_z(q) or the slide
-        for a in range(3):
-            T0 = Rp[a, 0] * P[0, 0] + Rp[a, 1] * P[1, 0] + Rp[a, 2] * P[2, 0]
-            T1 = Rp[a, 0] * P[0, 1] + Rp[a, 1] * P[1, 1] + Rp[a, 2] * P[2, 1]
-            T2 = Rp[a, 0] * P[0, 2] + Rp[a, 1] * P[1, 2] + Rp[a, 2] * P[2, 2]
-            pw[i, a] = pp[a] + Rp[a, 0] * t[0] + Rp[a, 1] * t[1] + Rp[a, 2] * t[2] + T2 * slide
+        for a in range(3):       # T = R_p P (world axes of the joint frame at q = 0), then Rot_z(q)
+            if p < 0:
+                r0, r1, r2, o = Rb[a, 0], Rb[a, 1], Rb[a, 2], pb[a]
+            else:
+                r0, r1, r2, o = Rw[p, a, 0], Rw[p, a, 1], Rw[p, a, 2], pw[p, a]
+            T0 = r0 * P[0, 0] + r1 * P[1, 0] + r2 * P[2, 0]
+            T1 = r0 * P[0, 1] + r1 * P[1, 1] + r2 * P[2, 1]
+            T2 = r0 * P[0, 2] + r1 * P[1, 2] + r2 * P[2, 2]
+            pw[i, a] = o + r0 * t[0] + r1 * t[1] + r2 * t[2] + T2 * slide
             Rw[i, a, 0] = c * T0 + s * T1
             Rw[i, a, 1] = c * T1 - s * T0
             Rw[i, a, 2] = T2
