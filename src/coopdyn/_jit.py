@@ -10,6 +10,13 @@ Kernels copy arrays element by element, never by slice assignment from an array
 links it into every caller, which made a cold start several seconds slower. Nor do they
 use ``@`` on 3×3 blocks (BLAS): :mod:`coopdyn.spatial.linalg3` has the written-out products.
 ``benchmarks/kernel_lint.py`` lists the lines that break either rule.
+
+Reference counting is the hidden cost at these sizes: a compiled call increfs and decrefs
+each array argument (two atomic calls, about 9 ns), and a view chosen by a condition inside a
+loop (``X0 if p < 0 else X[p]``) pays both on every pass. The recursions therefore give the
+base a slot of its own (entry ``n``) or read the parent's entries as scalars, index instead of
+slicing in their loops, and the kernels with many array arguments that a hot caller calls
+are inlined into it (``jit_inline``).
 """
 
 from __future__ import annotations
@@ -23,9 +30,10 @@ jit = numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=_MATH)
 
 jit_inline = numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=_MATH,
                         inline="always")
-"""Decorator for the small per-body helpers called inside the recursions. Inlined into the
-caller's IR: a non-inlined call that takes array views pays ~50 ns of reference counting,
-more than the helper's own arithmetic."""
+"""Decorator for the small per-body helpers called inside the recursions, and for the
+tree-state kernels called by every evaluation. Inlined into the caller's IR: a non-inlined
+call pays reference counting on every array argument, more than a helper's own arithmetic.
+Inlining a large kernel into several callers costs compile time; use it where it pays."""
 
 jit_parallel = numba.njit(cache=True, nogil=True, parallel=True, error_model="numpy",
                           fastmath=_MATH)

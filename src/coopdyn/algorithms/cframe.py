@@ -71,7 +71,7 @@ def joint_motions_into(bodies, Rw, pw, pb, S):
             S[i, 3], S[i, 4], S[i, 5] = z0, z1, z2
 
 
-@jit
+@jit_inline
 def c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib):
     """Joint motions ``S`` (n, 6) and inertias ``(mass (n+1,), h (n+1, 3), Ib (n+1, 3, 3))`` in ``C``.
 
@@ -117,7 +117,7 @@ def c_to_base(Rb, X):
     return out
 
 
-@jit
+@jit_inline
 def c_velocities_into(bodies, S, v0, qd, v):
     """Link velocities in ``C`` (Eq. 1 with identity transforms): ``v_i = v_parent + S_i q̇_i``."""
     for i in range(bodies.shape[0]):

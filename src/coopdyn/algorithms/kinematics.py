@@ -98,7 +98,7 @@ def frames_into(bodies, arms, q, Rb, pb, E, r, Rw, pw, ee_R, ee_p):
     ee_poses_into(arms, Rw, pw, ee_R, ee_p)
 
 
-@jit
+@jit_inline
 def world_frames_into(bodies, arms, q, Rb, pb, Rw, pw, ee_R, ee_p):
     """World poses of all bodies and end-effectors directly: ``R_i = R_p P_i Rot_z(q_i)``.
 
