@@ -9,14 +9,14 @@ Kernels copy arrays element by element, never by slice assignment from an array
 (``a[:3] = b``): Numba compiles a formatted shape-error message for each such assignment and
 links it into every caller, which made a cold start several seconds slower. Nor do they
 use ``@`` on 3×3 blocks (BLAS): :mod:`coopdyn.spatial.linalg3` has the written-out products.
-``benchmarks/kernel_lint.py`` lists the lines that break either rule.
 
 Reference counting is the hidden cost at these sizes: a compiled call increfs and decrefs
 each array argument (two atomic calls, about 9 ns), and a view chosen by a condition inside a
 loop (``X0 if p < 0 else X[p]``) pays both on every pass. The recursions therefore give the
 base a slot of its own (entry ``n``) or read the parent's entries as scalars, index instead of
 slicing in their loops, and the kernels with many array arguments that a hot caller calls
-are inlined into it (``jit_inline``).
+are inlined into it (``jit_inline``). ``benchmarks/kernel_lint.py`` lists the lines that
+break these rules (slice assignment, ``@``, an array chosen by a condition in a loop).
 """
 
 from __future__ import annotations

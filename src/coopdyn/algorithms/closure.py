@@ -127,6 +127,7 @@ def close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, max_iteration
             damping *= 100.0
         if not improved:
             break
+        # the accepted step (kernel_lint: carried; one Newton iteration is heavy anyway)
         q, Rb, pb, e, Rw, pw, ee_p, norm = q_try, Rb_try, pb_try, e_try, Rw_try, pw_try, ee_try, norm_try
         damping = max(1e-12, damping * 0.01)
     return q, Rb, pb, np.max(np.abs(e)), it

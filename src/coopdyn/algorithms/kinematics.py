@@ -173,9 +173,11 @@ def body_velocities_into(bodies, E, r, Vb, qd, xi, v):
     body coordinates, or an empty (0,6) array for none; v (n,6) output, rad/s and m/s.
     """
     use_xi = xi.shape[0] > 0
+    vp = np.empty(6)                     # the parent's velocity, copied: no chosen view
     for i in range(bodies.shape[0]):
         b = bodies[i]
-        vp = Vb if b.parent < 0 else v[b.parent]
+        for k in range(6):
+            vp[k] = Vb[k] if b.parent < 0 else v[b.parent, k]
         motion_transform_into(E[i], r[i], vp, v[i])
         v[i, axis_index(b.joint_type)] += qd[i]
         if use_xi:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.cframe import (
     base_motion_to_c, c_frame_into, dot6, ee_twists_c_into,
 )
@@ -210,6 +210,16 @@ def momentum_state(bodies, arms, system, x, xi):
     return momentum_c(arms, system, pb, ee_R, ee_p, mass, h, Ib, v0, v)
 
 
+@jit_inline
+def body_momentum_add(m, h, Ibar, v, f, P):
+    """``P += I v`` (6,) for the inertia ``(m, h, Ī)`` moving with ``v``; returns ``½ vᵀ I v``.
+    ``f`` (6,) is scratch."""
+    rigid_inertia_apply_into(m, h, Ibar, v, f)
+    for k in range(6):
+        P[k] += f[k]
+    return 0.5 * dot6(v, f)
+
+
 @jit
 def momentum_c(arms, system, pb, ee_R, ee_p, mass, h, Ib, v0, v):
     """:func:`momentum_state` from the ``C`` quantities of :func:`c_state`: ``(P, T, V_o)``."""
@@ -218,14 +228,10 @@ def momentum_c(arms, system, pb, ee_R, ee_p, mass, h, Ib, v0, v):
     P = np.zeros(6)
     f = np.empty(6)
     T = 0.0
-    for i in range(n + 1):
-        if i == n and s.fixed_base:
-            break
-        vi = v0 if i == n else v[i]
-        rigid_inertia_apply_into(mass[i], h[i], Ib[i], vi, f)
-        T += 0.5 * dot6(vi, f)
-        for k in range(6):
-            P[k] += f[k]
+    for i in range(n):
+        T += body_momentum_add(mass[i], h[i], Ib[i], v[i], f, P)
+    if not s.fixed_base:
+        T += body_momentum_add(mass[n], h[n], Ib[n], v0, f, P)
     Vo = np.zeros(6)
     if s.has_payload:
         ee_V = np.empty((arms.shape[0], 6))
