@@ -368,8 +368,12 @@ def test_trajectory_diagnostics_equal_the_api_at_each_saved_state(name):
     for k, s in enumerate(_states(tr)):
         kin = cd.forward_kinematics(system, s)
         assert_rel(tr.closure_error[k], kin.closure_error, 1e-12)
-        assert_rel(tr.momentum[k], cd.momentum(system, s), 1e-12)
-        assert_rel(tr.kinetic_energy[k], cd.kinetic_energy(system, s), 1e-12)
+        T = cd.kinetic_energy(system, s)
+        # the momentum is ~0 here (it was zeroed): its scale is what the motion could carry,
+        # sqrt(2 M T), not its own size (two compiled variants differ in the last bits)
+        assert_rel(tr.momentum[k], cd.momentum(system, s), 1e-12,
+                   scale=np.sqrt(2.0 * system.total_mass * T))
+        assert_rel(tr.kinetic_energy[k], T, 1e-12)
         if system.has_payload:
             assert_rel(tr.payload_pose[k], kin.payload_pose, 1e-12)
             assert_rel(tr.payload_twist[k], cd.payload_twist(system, s), 1e-12)

@@ -11,9 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit, jit_inline
-from coopdyn.algorithms.cframe import (
-    base_motion_to_c, c_frame_into, dot6, ee_twists_c_into,
-)
+from coopdyn.algorithms.cframe import dot6, ee_twists_c_into, tree_state
 from coopdyn.algorithms.kinematics import (
     base_rotation, body_velocities_into, ee_jacobians_into, forward_kinematics,
 )
@@ -108,21 +106,19 @@ def c_state(bodies, arms, system, x, xi):
     ``xi`` (n, 6) kernel-body-frame joint motion outside ``Φ q̇`` (Eq. 1), or (0, 6).
     """
     n = bodies.shape[0]
-    Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
-    S = np.empty((n, 6))
-    mass = np.empty(n + 1)
-    h = np.empty((n + 1, 3))
-    Ib = np.empty((n + 1, 3, 3))
-    c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib)
-    v0 = base_motion_to_c(Rb, x[7:13])
-    v = np.empty((n, 6))
-    qd = x[13 + n:13 + 2 * n]
-    for i in range(n):
-        p = bodies[i].parent
-        for k in range(6):
-            v[i, k] = (v0[k] if p < 0 else v[p, k]) + S[i, k] * qd[i]
-        if xi.shape[0] > 0:
-            _xi_to_c(Rw, pw, pb, xi, i, v[i])
+    Rb = base_rotation(x[3:7])
+    pb = x[0:3].copy()
+    Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(
+        bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n], Rb, pb, x[7:13])
+    if xi.shape[0] > 0:                  # ξ reaches every descendant, as Φ q̇ does
+        dv = np.zeros((n, 6))
+        for i in range(n):
+            p = bodies[i].parent
+            for k in range(6):
+                dv[i, k] = 0.0 if p < 0 else dv[p, k]
+            _xi_to_c(Rw, pw, pb, xi, i, dv[i])
+            for k in range(6):
+                v[i, k] += dv[i, k]
     return Rb, pb, Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v
 
 
