@@ -367,10 +367,11 @@ def test_trajectory_diagnostics_equal_the_api_at_each_saved_state(name):
     assert tr.ok
     for k, s in enumerate(_states(tr)):
         kin = cd.forward_kinematics(system, s)
-        assert_rel(tr.closure_error[k], kin.closure_error, 1e-12)
+        # closure error, momentum and squeeze are ~0 on these states, and two compiled paths
+        # agree only to the last bits: each is compared on the scale of what it measures —
+        # poses of order 1 m, the momentum the motion could carry (sqrt(2 M T)), the EE wrenches
+        assert_rel(tr.closure_error[k], kin.closure_error, 1e-12, scale=1.0)
         T = cd.kinetic_energy(system, s)
-        # the momentum is ~0 here (it was zeroed): its scale is what the motion could carry,
-        # sqrt(2 M T), not its own size (two compiled variants differ in the last bits)
         assert_rel(tr.momentum[k], cd.momentum(system, s), 1e-12,
                    scale=np.sqrt(2.0 * system.total_mass * T))
         assert_rel(tr.kinetic_energy[k], T, 1e-12)
@@ -378,6 +379,7 @@ def test_trajectory_diagnostics_equal_the_api_at_each_saved_state(name):
             assert_rel(tr.payload_pose[k], kin.payload_pose, 1e-12)
             assert_rel(tr.payload_twist[k], cd.payload_twist(system, s), 1e-12)
             assert_rel(tr.internal_wrenches[k],
-                       cd.internal_wrenches(system, s, tr.ee_wrenches[k]), 1e-12)
+                       cd.internal_wrenches(system, s, tr.ee_wrenches[k]), 1e-12,
+                       scale=np.abs(tr.ee_wrenches[k]).max())
         else:
             assert_rel(tr.payload_pose[k], np.eye(4), 0.0)

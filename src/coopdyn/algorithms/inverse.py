@@ -98,7 +98,8 @@ def ee_wrench_terms(bodies, arms, S, ee_p, pb, f_e, tau, f0):
     """``[f_0; τ] += Jᵀ f_e``: each EE wrench (about ``O``) summed down its arm to the base."""
     g = np.empty(6)
     for j in range(arms.shape[0]):
-        zero_fill(g)
+        for k in range(6):
+            g[k] = 0.0
         ee_wrench_to_c_into(ee_p, pb, f_e, j, 1.0, g)
         i = arms[j].last
         while i >= 0:
@@ -119,7 +120,7 @@ def rigid_acceleration_add(a0, d0, d1, d2, out):
     out[5] += a0[5] + a0[0] * d1 - a0[1] * d0
 
 
-@jit
+@jit_inline
 def closed_chain_inverse(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc, solve_base,
                          base_wrench, f_int):
     """Inverse dynamics of the closed chain.
