@@ -76,9 +76,13 @@ def forward_kinematics(system, state: State) -> Kinematics:
     """Poses of the base, every link, every end-effector and the payload (Eq. 1)."""
     check_state(system, state)
     m = system.model
-    base, links, ees, payload, closure = _obs.poses_state(m.bodies, m.arms, m.system, state._buffer)
-    return Kinematics(base_pose=base, link_poses=links, ee_poses=ees,
-                      payload_pose=payload if m.has_payload else None, closure_error=closure)
+    n, n_arms = m.n_joints, m.n_arms
+    poses = np.empty((n + n_arms + 2, 4, 4))
+    closure = np.empty((n_arms, 6))
+    _obs.poses_state_into(m.bodies, m.arms, m.system, state._buffer, poses, closure)
+    return Kinematics(base_pose=poses[0], link_poses=poses[1:n + 1],
+                      ee_poses=poses[n + 1:n + 1 + n_arms],
+                      payload_pose=poses[-1] if m.has_payload else None, closure_error=closure)
 
 
 def link_velocities(system, state: State, *, prescribed_motion=None) -> np.ndarray:

@@ -13,7 +13,7 @@ import numpy as np
 from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.cframe import dot6, ee_twists_c_into, tree_state
 from coopdyn.algorithms.kinematics import (
-    base_rotation, body_velocities_into, ee_jacobians_into, forward_kinematics,
+    base_rotation, body_velocities_into, ee_jacobians_into, forward_kinematics, world_frames_into,
 )
 from coopdyn.algorithms.dense import cholesky_solve_columns
 from coopdyn.algorithms.momentum import momentum_matrix
@@ -45,8 +45,9 @@ def grasp_offsets_state(bodies, arms, x):
     return offsets
 
 
-@jit
+@jit_inline
 def _pose_into(R, p, T):
+    """``T`` (4, 4) ← the homogeneous pose of ``(R, p)``."""
     for a in range(3):
         for b in range(3):
             T[a, b] = R[a, b]
@@ -56,32 +57,37 @@ def _pose_into(R, p, T):
 
 
 @jit
-def poses_state(bodies, arms, system, x):
-    """``(base (4,4), links (n,4,4), ees (m,4,4), payload (4,4), closure (m,6))``, world frame.
+def poses_state_into(bodies, arms, system, x, poses, closure):
+    """Every pose at ``x``, world frame, into ``poses`` (n + m + 2, 4, 4): the base, the links,
+    the end-effectors, then the payload; and the closure errors into ``closure`` (m, 6).
 
     Link poses are in the front end's link frames (``T_link = T_body · link_Rᵀ``); without a
-    payload the payload pose is the identity and the closure errors are zero.
+    payload the payload pose is the identity and the closure errors are zero. Filled in place:
+    returning five arrays to Python costs more than computing them.
     """
     n = bodies.shape[0]
     m = arms.shape[0]
-    Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
-    base = np.empty((4, 4))
-    _pose_into(Rb, pb, base)
-    links = np.empty((n, 4, 4))
+    Rb = base_rotation(x[3:7])
+    pb = x[0:3]
+    Rw = np.empty((n, 3, 3))
+    pw = np.empty((n, 3))
+    ee_R = np.empty((m, 3, 3))
+    ee_p = np.empty((m, 3))
+    world_frames_into(bodies, arms, x[13:13 + n], Rb, pb, Rw, pw, ee_R, ee_p)
+    _pose_into(Rb, pb, poses[0])
     R = np.empty((3, 3))
     for i in range(n):
         matmul3_abt_into(Rw[i], bodies[i].link_R, R)
-        _pose_into(R, pw[i], links[i])
-    ees = np.empty((m, 4, 4))
+        _pose_into(R, pw[i], poses[1 + i])
     for j in range(m):
-        _pose_into(ee_R[j], ee_p[j], ees[j])
-    payload = np.eye(4)
-    closure = np.zeros((m, 6))
+        _pose_into(ee_R[j], ee_p[j], poses[1 + n + j])
+    for j in range(m):
+        for k in range(6):
+            closure[j, k] = 0.0
+    R_o, p_o = carried_pose(system, arms, ee_R, ee_p)
+    _pose_into(R_o, p_o, poses[1 + n + m])
     if system[0].has_payload:
-        R_o, p_o = payload_pose(arms, ee_R, ee_p)
-        _pose_into(R_o, p_o, payload)
         closure_errors_into(arms, ee_R, ee_p, R_o, p_o, closure)
-    return base, links, ees, payload, closure
 
 
 @jit
