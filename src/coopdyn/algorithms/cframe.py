@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit, jit_inline
-from coopdyn.algorithms.kinematics import world_frames_into
+from coopdyn.algorithms.kinematics import world_frames
 from coopdyn.model.compiled import REVOLUTE
 from coopdyn.spatial.linalg3 import matmul3_into, zero_fill
 
@@ -198,12 +198,7 @@ def ee_twists_c_into(arms, ee_p, pb, v, ee_V):
 def tree_state(bodies, arms, system, q, qd, Rb, pb, Vb):
     """Frames and ``C`` quantities of the tree: ``(Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v)``."""
     n = bodies.shape[0]
-    m = arms.shape[0]
-    Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    ee_R = np.empty((m, 3, 3))
-    ee_p = np.empty((m, 3))
-    world_frames_into(bodies, arms, q, Rb, pb, Rw, pw, ee_R, ee_p)
+    Rw, pw, ee_R, ee_p = world_frames(bodies, arms, q, Rb, pb)
     S = np.empty((n, 6))
     mass = np.empty(n + 1)
     h = np.empty((n + 1, 3))

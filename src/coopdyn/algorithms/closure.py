@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.algorithms.kinematics import ee_jacobians_into, world_frames_into
+from coopdyn.algorithms.kinematics import ee_jacobians_into, world_frames
 from coopdyn.algorithms.crba import crba
 from coopdyn.algorithms.dense import cholesky_solve, matmul, matmul_tn, matvec, psd_pinv_solve
 from coopdyn.algorithms.payload import (
@@ -63,13 +63,8 @@ def constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p):
 @jit
 def closure_residual(bodies, arms, q, Rb, pb):
     """Closure errors of arms 1… stacked (6(m−1),) and the frames they came from."""
-    n = bodies.shape[0]
     m = arms.shape[0]
-    Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    ee_R = np.empty((m, 3, 3))
-    ee_p = np.empty((m, 3))
-    world_frames_into(bodies, arms, q, Rb, pb, Rw, pw, ee_R, ee_p)
+    Rw, pw, ee_R, ee_p = world_frames(bodies, arms, q, Rb, pb)
     R_o, p_o = payload_pose(arms, ee_R, ee_p)
     err = np.empty((m, 6))
     closure_errors_into(arms, ee_R, ee_p, R_o, p_o, err)

@@ -129,6 +129,19 @@ def world_frames_into(bodies, arms, q, Rb, pb, Rw, pw, ee_R, ee_p):
     ee_poses_into(arms, Rw, pw, ee_R, ee_p)
 
 
+@jit_inline
+def world_frames(bodies, arms, q, Rb, pb):
+    """:func:`world_frames_into` into new arrays: ``(Rw (n,3,3), pw (n,3), ee_R (m,3,3), ee_p (m,3))``."""
+    n = bodies.shape[0]
+    m = arms.shape[0]
+    Rw = np.empty((n, 3, 3))
+    pw = np.empty((n, 3))
+    ee_R = np.empty((m, 3, 3))
+    ee_p = np.empty((m, 3))
+    world_frames_into(bodies, arms, q, Rb, pb, Rw, pw, ee_R, ee_p)
+    return Rw, pw, ee_R, ee_p
+
+
 @jit
 def forward_kinematics(bodies, arms, q, Rb, pb):
     """All frames at ``q``: returns ``(E, r, Rw, pw, ee_R, ee_p)``.

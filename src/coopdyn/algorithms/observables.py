@@ -13,7 +13,7 @@ import numpy as np
 from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.cframe import dot6, ee_twists_c_into, tree_state
 from coopdyn.algorithms.kinematics import (
-    base_rotation, body_velocities_into, ee_jacobians_into, forward_kinematics, world_frames_into,
+    base_rotation, body_velocities_into, ee_jacobians_into, forward_kinematics, world_frames,
 )
 from coopdyn.algorithms.dense import cholesky_solve_columns
 from coopdyn.algorithms.momentum import momentum_matrix
@@ -69,11 +69,7 @@ def poses_state_into(bodies, arms, system, x, poses, closure):
     m = arms.shape[0]
     Rb = base_rotation(x[3:7])
     pb = x[0:3]
-    Rw = np.empty((n, 3, 3))
-    pw = np.empty((n, 3))
-    ee_R = np.empty((m, 3, 3))
-    ee_p = np.empty((m, 3))
-    world_frames_into(bodies, arms, x[13:13 + n], Rb, pb, Rw, pw, ee_R, ee_p)
+    Rw, pw, ee_R, ee_p = world_frames(bodies, arms, x[13:13 + n], Rb, pb)
     _pose_into(Rb, pb, poses[0])
     R = np.empty((3, 3))
     for i in range(n):
