@@ -127,10 +127,7 @@ def _require_payload(system, what: str) -> None:
 def payload_twist(system, state: State, *, prescribed_motion=None) -> np.ndarray:
     """Payload twist (6,) ``[ω; v_com]``, world frame, from arm 0's end-effector."""
     _require_payload(system, "payload_twist")
-    check_state(system, state)
-    m = system.model
-    return _obs.momentum_state(m.bodies, m.arms, m.system, state._buffer,
-                               _prescribed(system, prescribed_motion))[2]
+    return _momentum_terms(system, state, prescribed_motion)[7:]
 
 
 def _momentum_matrix(system, f: _Frames):
@@ -154,17 +151,22 @@ def momentum(system, state: State, *, prescribed_motion=None) -> np.ndarray:
 
     Base, links and payload (moving with arm 0). Units N·m·s and N·s.
     """
-    check_state(system, state)
-    m = system.model
-    return _obs.momentum_state(m.bodies, m.arms, m.system, state._buffer,
-                               _prescribed(system, prescribed_motion))[0]
+    return _momentum_terms(system, state, prescribed_motion)[:6]
 
 
 def kinetic_energy(system, state: State) -> float:
     """Kinetic energy (J) of base, links and payload (moving with arm 0)."""
+    return float(_momentum_terms(system, state, None)[6])
+
+
+def _momentum_terms(system, state: State, prescribed_motion) -> np.ndarray:
+    """``[P (6), T, V_o (6)]`` (13,) of :func:`~coopdyn.algorithms.observables.momentum_state_into`."""
     check_state(system, state)
     m = system.model
-    return float(_obs.momentum_state(m.bodies, m.arms, m.system, state._buffer, _NO_XI)[1])
+    out = np.empty(13)
+    _obs.momentum_state_into(m.bodies, m.arms, m.system, state._buffer,
+                             _prescribed(system, prescribed_motion), out)
+    return out
 
 
 def base_twist_from_momentum(system, state: State, momentum=None, *,

@@ -199,13 +199,17 @@ def generalized_jacobian_state(bodies, arms, system, x):
 
 
 @jit
-def momentum_state(bodies, arms, system, x, xi):
-    """Total momentum (6,) ``[L; p]``, world frame about the world origin (Eq. 5), payload on arm 0.
-
-    Also returns the kinetic energy (J) and the payload twist (6,) ``[ω; v_com]``.
+def momentum_state_into(bodies, arms, system, x, xi, out):
+    """``out`` (13,) ← ``[P (6), T, V_o (6)]``: the total momentum ``[L; p]``, world frame about
+    the world origin (Eq. 5, payload on arm 0), the kinetic energy (J) and the payload twist
+    ``[ω; v_com]``. Filled in place: returning arrays to Python costs more than computing them.
     """
     Rb, pb, Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = c_state(bodies, arms, system, x, xi)
-    return momentum_c(arms, system, pb, ee_R, ee_p, mass, h, Ib, v0, v)
+    P, T, Vo = momentum_c(arms, system, pb, ee_R, ee_p, mass, h, Ib, v0, v)
+    out[6] = T
+    for k in range(6):
+        out[k] = P[k]
+        out[7 + k] = Vo[k]
 
 
 @jit_inline
@@ -220,7 +224,7 @@ def body_momentum_add(m, h, Ibar, v, f, P):
 
 @jit
 def momentum_c(arms, system, pb, ee_R, ee_p, mass, h, Ib, v0, v):
-    """:func:`momentum_state` from the ``C`` quantities of :func:`c_state`: ``(P, T, V_o)``."""
+    """:func:`momentum_state_into` from the ``C`` quantities of :func:`c_state`: ``(P, T, V_o)``."""
     n = v.shape[0]
     s = system[0]
     P = np.zeros(6)
