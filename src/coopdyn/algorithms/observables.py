@@ -36,9 +36,18 @@ def frames_state(bodies, arms, x):
 
 
 @jit
+def world_frames_state(bodies, arms, x):
+    """``(Rb, pb, Rw, pw, ee_R, ee_p)``: the world frames of ``x``, without the parent transforms."""
+    Rb = base_rotation(x[3:7])
+    pb = x[0:3].copy()
+    Rw, pw, ee_R, ee_p = world_frames(bodies, arms, x[13:13 + bodies.shape[0]], Rb, pb)
+    return Rb, pb, Rw, pw, ee_R, ee_p
+
+
+@jit
 def grasp_offsets_state(bodies, arms, x):
     """Offsets (m, 3) from the payload COM to each grasp point, world frame (m), at ``x``."""
-    Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
+    Rb, pb, Rw, pw, ee_R, ee_p = world_frames_state(bodies, arms, x)
     R_o, p_o = payload_pose(arms, ee_R, ee_p)
     offsets = np.empty((arms.shape[0], 3))
     grasp_offsets_into(arms, R_o, offsets)
@@ -67,9 +76,7 @@ def poses_state_into(bodies, arms, system, x, poses, closure):
     """
     n = bodies.shape[0]
     m = arms.shape[0]
-    Rb = base_rotation(x[3:7])
-    pb = x[0:3]
-    Rw, pw, ee_R, ee_p = world_frames(bodies, arms, x[13:13 + n], Rb, pb)
+    Rb, pb, Rw, pw, ee_R, ee_p = world_frames_state(bodies, arms, x)
     _pose_into(Rb, pb, poses[0])
     R = np.empty((3, 3))
     for i in range(n):
@@ -150,10 +157,10 @@ def link_velocities_state(bodies, x, xi, E, r):
 
 @jit
 def _frames_and_jacobians(bodies, arms, x):
-    """:func:`frames_state` and the EE Jacobians ``(Jb (6m, 6), Jq (6m, n))`` built from them."""
+    """:func:`world_frames_state` and the EE Jacobians ``(Jb (6m, 6), Jq (6m, n))`` built from them."""
     n = bodies.shape[0]
     m = arms.shape[0]
-    Rb, pb, E, r, Rw, pw, ee_R, ee_p = frames_state(bodies, arms, x)
+    Rb, pb, Rw, pw, ee_R, ee_p = world_frames_state(bodies, arms, x)
     Jb = np.empty((6 * m, 6))
     Jq = np.empty((6 * m, n))
     ee_jacobians_into(bodies, arms, Rb, pb, Rw, pw, ee_p, Jb, Jq)
