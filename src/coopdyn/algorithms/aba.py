@@ -37,7 +37,6 @@ def aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, fb_c, ee_p,
     """
     n = bodies.shape[0]
     s = system[0]
-    pa = np.empty(6)
     for i in range(n):
         joint_velocity_product_into(v[i], S[i], qd[i], c[i])
         rigid_inertia_matrix_into(mass[i], h[i], Ib[i], IA[i])
@@ -63,20 +62,19 @@ def aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, fb_c, ee_p,
         u[i] = tau[i] - dot6(S[i], pA[i])
         inv = 1.0 / D[i]
         g = (u[i] - dot6(U[i], c[i])) * inv
-        for a in range(6):                                 # pa = pA + Ia c + U u / D
-            t = pA[i, a] + U[i, a] * g
-            for k in range(6):
-                t += IA[i, a, k] * c[i, k]
-            pa[a] = t
         p = bodies[i].parent
         if p < 0 and s.fixed_base:
             continue
         t = n if p < 0 else p
+        for a in range(6):                                 # parent += pa = pA + Ia c + U u / D
+            x = pA[i, a] + U[i, a] * g
+            for k in range(6):
+                x += IA[i, a, k] * c[i, k]
+            pA[t, a] += x
         for a in range(6):                                 # parent += Ia = IA − U Uᵀ / D
             Ua = U[i, a] * inv
             for k in range(6):
                 IA[t, a, k] += IA[i, a, k] - Ua * U[i, k]
-            pA[t, a] += pa[a]
 
 
 @jit
