@@ -233,3 +233,39 @@ def test_dynamics_results_are_read_only():
     for array in (fd.qdd, fd.ee_wrenches, inv.tau, inv.base_wrench, batch.qdd):
         with pytest.raises(ValueError, match="read-only"):
             array[0] = 1.0
+
+
+def test_entry_points_receive_only_checked_arrays():
+    """The API calls its hot kernels past Numba's per-call typing (:class:`coopdyn._jit.Entry`),
+    which converts arguments without checking them. Every input form must therefore reach the
+    kernel as the checked float64 C array: lists, float32, read-only and strided inputs give
+    exactly the result of the plain array, and the kernel's own dispatcher agrees."""
+    from coopdyn._jit import Entry
+    from coopdyn.algorithms import constrained
+
+    s = cd.examples.load()
+    st = cd.close_chain(s, cd.State.at_rest(s))
+    rng = np.random.default_rng(5)
+    tau = rng.normal(size=s.n_joints).astype(np.float32).astype(np.float64)
+    read_only = tau.copy()
+    read_only.flags.writeable = False
+    fb = rng.normal(size=6)
+    ref = cd.forward_dynamics(s, st, tau, base_wrench=fb)
+    for form in (tau.tolist(), tau.astype(np.float32), read_only, np.repeat(tau, 2)[::2]):
+        got = cd.forward_dynamics(s, st, form, base_wrench=np.repeat(fb, 3)[::3])
+        np.testing.assert_array_equal(got[0], ref[0])
+    f_int = rng.normal(size=(s.n_arms, 6))
+    inv = cd.inverse_dynamics(s, st, ref.qdd, internal_wrenches=f_int)
+    for form in (f_int.tolist(), np.asfortranarray(f_int)):
+        got = cd.inverse_dynamics(s, st, np.repeat(ref.qdd, 2)[::2], internal_wrenches=form)
+        np.testing.assert_array_equal(got[0], inv[0])
+    m = s.model
+    args = (m.bodies, m.arms, m.system, st._buffer, tau, fb, np.zeros(0))
+    outs = [np.empty(constrained.forward_layout(m.n_joints, m.n_arms)) for _ in range(3)]
+    entry = Entry(constrained.forward_state_into)
+    entry.call(*args, outs[0])                       # binds the entry point
+    entry.call(*args, outs[1])                       # and calls it
+    constrained.forward_state_into(*args, outs[2])   # through the dispatcher
+    np.testing.assert_array_equal(outs[0], outs[1])
+    np.testing.assert_array_equal(outs[1], outs[2])
+    np.testing.assert_array_equal(outs[2], ref[0])

@@ -17,6 +17,10 @@ base a slot of its own (entry ``n``) or read the parent's entries as scalars, in
 slicing in their loops, and the kernels with many array arguments that a hot caller calls
 are inlined into it (``jit_inline``). ``benchmarks/kernel_lint.py`` lists the lines that
 break these rules (slice assignment, ``@``, an array chosen by a condition in a loop).
+
+From Python, Numba's dispatcher types every argument on every call to choose the compiled
+variant (about 0.1 µs per array, 0.5–0.9 µs per call here). The public functions check their
+arguments anyway, so they call their hottest kernels through :class:`Entry` instead.
 """
 
 from __future__ import annotations
@@ -47,3 +51,26 @@ argument): compiled once per process and per function, not cached on disk."""
 def is_compiled(function) -> bool:
     """True for a Numba ``@njit`` function, which compiled kernels can call."""
     return isinstance(function, numba.core.registry.CPUDispatcher)
+
+
+class Entry:
+    """A kernel as the public API calls it: straight into its compiled code, after the first call.
+
+    Numba's dispatcher types every argument on every call (about 0.1 µs per array) to choose
+    the compiled variant. The API has already checked each argument it passes (float64,
+    shape, C-contiguous, writeable), so the variant can never change between calls: the first
+    call looks it up (loading or compiling it), and later calls go to its entry point, which
+    converts the arguments without checking their types. Use it only where every argument is
+    built or checked by the caller just before the call; anything else goes through the
+    kernel itself.
+    """
+
+    __slots__ = ("kernel", "call")
+
+    def __init__(self, kernel):
+        self.kernel = kernel
+        self.call = self._first
+
+    def _first(self, *args):
+        self.call = self.kernel.compile(tuple(numba.typeof(a) for a in args))
+        return self.call(*args)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from coopdyn._jit import Entry
 from coopdyn.algorithms import aba as _aba
 from coopdyn.algorithms import consistent as _cons
 from coopdyn.algorithms import constrained as _fd
@@ -146,6 +147,8 @@ def _ee(system, ee_wrenches) -> np.ndarray:
 
 _ZERO6 = np.zeros(6)                     # never written: kernels take it as input only
 _NO_EXTRA = np.zeros(0)
+_FORWARD = Entry(_fd.forward_state_into)       # every argument checked or built below
+_INVERSE = Entry(_id.inverse_state_into)
 
 
 def _nonfinite(what: str):
@@ -173,8 +176,8 @@ def forward_dynamics(system, state: State, tau, base_wrench=None, *,
                               float(baumgarte[1]))
     n_arms = m.n_arms
     out = np.empty(m.n_joints + 12 + 6 * n_arms + 1)
-    _fd.forward_state_into(m.bodies, m.arms, m.system, state._buffer, tau, fb, extra, out)
-    status = out[-1]
+    _FORWARD.call(m.bodies, m.arms, m.system, state._buffer, tau, fb, extra, out)
+    status = out.item(-1)                # a Python float: compared faster than a NumPy scalar
     if status == _fd.STATUS_NONFINITE:
         raise _nonfinite("forward_dynamics")
     if status == _fd.STATUS_SINGULAR_MASS:
@@ -206,9 +209,8 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
         "base_wrench", base_wrench, 6, finite=False)
     f_int = _NONE6 if internal_wrenches is None else _ee(system, internal_wrenches)
     out = np.empty(m.n_joints + 12 * m.n_arms + 19)
-    _id.inverse_state_into(m.bodies, m.arms, m.system, state._buffer, qdd, ab, solve_base, known,
-                           f_int, out)
-    if out[-1] == _fd.STATUS_NONFINITE:
+    _INVERSE.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab, solve_base, known, f_int, out)
+    if out.item(-1) == _fd.STATUS_NONFINITE:
         raise _nonfinite("inverse_dynamics")
     return InverseDynamics(out, m.n_joints, m.n_arms)
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from coopdyn._jit import Entry
 from coopdyn.algorithms import closure as _closure
 from coopdyn.algorithms import momentum as _mom
 from coopdyn.algorithms import observables as _obs
@@ -20,6 +21,11 @@ from coopdyn.algorithms import payload as _pay
 from coopdyn.state import State, check_state
 
 _NO_XI = np.zeros((0, 6))
+# the hot kernels, called past Numba's per-call typing: every argument is checked or built here
+_POSES = Entry(_obs.poses_state_into)
+_EE_TWISTS = Entry(_obs.ee_twists_state)
+_EE_JACOBIANS = Entry(_obs.ee_jacobians_state)
+_MOMENTUM = Entry(_obs.momentum_state_into)
 
 
 class ClosureError(RuntimeError):
@@ -79,7 +85,7 @@ def forward_kinematics(system, state: State) -> Kinematics:
     n, n_arms = m.n_joints, m.n_arms
     poses = np.empty((n + n_arms + 2, 4, 4))
     closure = np.empty((n_arms, 6))
-    _obs.poses_state_into(m.bodies, m.arms, m.system, state._buffer, poses, closure)
+    _POSES.call(m.bodies, m.arms, m.system, state._buffer, poses, closure)
     return Kinematics(base_pose=poses[0], link_poses=poses[1:n + 1],
                       ee_poses=poses[n + 1:n + 1 + n_arms],
                       payload_pose=poses[-1] if m.has_payload else None, closure_error=closure)
@@ -104,8 +110,8 @@ def ee_twists(system, state: State, *, prescribed_motion=None) -> np.ndarray:
     """
     check_state(system, state)
     m = system.model
-    return _obs.ee_twists_state(m.bodies, m.arms, m.system, state._buffer,
-                                _prescribed(system, prescribed_motion))
+    return _EE_TWISTS.call(m.bodies, m.arms, m.system, state._buffer,
+                           _prescribed(system, prescribed_motion))
 
 
 def ee_jacobians(system, state: State) -> tuple[np.ndarray, np.ndarray]:
@@ -116,7 +122,7 @@ def ee_jacobians(system, state: State) -> tuple[np.ndarray, np.ndarray]:
     """
     check_state(system, state)
     m = system.model
-    return _obs.ee_jacobians_state(m.bodies, m.arms, state._buffer)
+    return _EE_JACOBIANS.call(m.bodies, m.arms, state._buffer)
 
 
 def _require_payload(system, what: str) -> None:
@@ -164,8 +170,8 @@ def _momentum_terms(system, state: State, prescribed_motion) -> np.ndarray:
     check_state(system, state)
     m = system.model
     out = np.empty(13)
-    _obs.momentum_state_into(m.bodies, m.arms, m.system, state._buffer,
-                             _prescribed(system, prescribed_motion), out)
+    _MOMENTUM.call(m.bodies, m.arms, m.system, state._buffer, _prescribed(system, prescribed_motion),
+                   out)
     return out
 
 
