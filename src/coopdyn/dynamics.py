@@ -147,8 +147,13 @@ def _ee(system, ee_wrenches) -> np.ndarray:
 
 _ZERO6 = np.zeros(6)                     # never written: kernels take it as input only
 _NO_EXTRA = np.zeros(0)
-_FORWARD = Entry(_fd.forward_state_into)       # every argument checked or built below
+# the kernels, called past Numba's per-call typing: every argument is checked or built below
+_FORWARD = Entry(_fd.forward_state_into)
 _INVERSE = Entry(_id.inverse_state_into)
+_CONSISTENT = Entry(_cons.accelerations_for_payload_state)
+_CRBA = Entry(_crba.crba_state)
+_RNEA = Entry(_rnea.rnea_state)
+_ABA = Entry(_aba.aba_state)
 
 
 def _nonfinite(what: str):
@@ -331,9 +336,8 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     pref = np.zeros(m.n_joints) if qdd_preferred is None else check_vector(
         "qdd_preferred", qdd_preferred, m.n_joints)
     known = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
-    qdd, ab, res = _cons.accelerations_for_payload_state(m.bodies, m.arms, m.system,
-                                                         state._buffer, a_o, ab, known, mode,
-                                                         pref)
+    qdd, ab, res = _CONSISTENT.call(m.bodies, m.arms, m.system, state._buffer, a_o, ab, known,
+                                    mode, pref)
     scale = max(1.0, float(np.abs(a_o).max()))
     if np.abs(res).max() > 1e-8 * scale:
         raise ValueError(f"consistent_accelerations: the arms cannot give the payload this "
@@ -350,7 +354,7 @@ def mass_matrix(system, state: State) -> np.ndarray:
     """
     check_state(system, state)
     m = system.model
-    return _crba.crba_state(m.bodies, m.system, state._buffer)
+    return _CRBA.call(m.bodies, m.system, state._buffer)
 
 
 def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np.ndarray, np.ndarray]:
@@ -365,8 +369,8 @@ def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np
     qdd = check_vector("qdd", qdd, m.n_joints, finite=False)
     ab = _ZERO6 if base_acc is None or m.fixed_base else check_vector("base_acc", base_acc, 6,
                                                                      finite=False)
-    fb, tau, finite = _rnea.rnea_state(m.bodies, m.arms, m.system, state._buffer, qdd, ab,
-                                       _ee(system, ee_wrenches))
+    fb, tau, finite = _RNEA.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab,
+                                 _ee(system, ee_wrenches))
     if not finite:
         raise _nonfinite("rnea")
     return fb, tau
@@ -390,8 +394,8 @@ def aba(system, state: State, tau, base_wrench=None, ee_wrenches=None) -> tuple[
     tau = check_vector("tau", tau, m.n_joints, finite=False)
     fb = _ZERO6 if base_wrench is None else check_vector("base_wrench", base_wrench, 6,
                                                          finite=False)
-    ab, qdd, finite = _aba.aba_state(m.bodies, m.arms, m.system, state._buffer, tau, fb,
-                                     _ee(system, ee_wrenches))
+    ab, qdd, finite = _ABA.call(m.bodies, m.arms, m.system, state._buffer, tau, fb,
+                                _ee(system, ee_wrenches))
     if not finite:
         raise _nonfinite("aba")
     return ab, qdd

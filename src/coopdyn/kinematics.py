@@ -22,7 +22,10 @@ from coopdyn.state import State, check_state
 
 _NO_XI = np.zeros((0, 6))
 # the hot kernels, called past Numba's per-call typing: every argument is checked or built here
+_FRAMES = Entry(_obs.frames_state)
 _POSES = Entry(_obs.poses_state_into)
+_LINK_VELOCITIES = Entry(_obs.link_velocities_state)
+_GENERALIZED_JACOBIAN = Entry(_obs.generalized_jacobian_state)
 _EE_TWISTS = Entry(_obs.ee_twists_state)
 _EE_JACOBIANS = Entry(_obs.ee_jacobians_state)
 _MOMENTUM = Entry(_obs.momentum_state_into)
@@ -39,7 +42,7 @@ _Frames = namedtuple("_Frames", "Rb pb E r Rw pw ee_R ee_p")
 def _frames(system, state: State) -> _Frames:
     check_state(system, state)
     m = system.model
-    return _Frames(*_obs.frames_state(m.bodies, m.arms, state._buffer))
+    return _Frames(*_FRAMES.call(m.bodies, m.arms, state._buffer))
 
 
 def _prescribed(system, prescribed_motion) -> np.ndarray:
@@ -98,8 +101,8 @@ def link_velocities(system, state: State, *, prescribed_motion=None) -> np.ndarr
         ``Φ q̇`` (a prescribed or rheonomic joint), body-frame ``[ω; v]`` of joint k.
     """
     f = _frames(system, state)
-    return _obs.link_velocities_state(system.model.bodies, state._buffer,
-                                      _prescribed(system, prescribed_motion), f.E, f.r)
+    return _LINK_VELOCITIES.call(system.model.bodies, state._buffer,
+                                 _prescribed(system, prescribed_motion), f.E, f.r)
 
 
 def ee_twists(system, state: State, *, prescribed_motion=None) -> np.ndarray:
@@ -203,7 +206,7 @@ def generalized_jacobian(system, state: State) -> np.ndarray:
     """
     check_state(system, state)
     m = system.model
-    return _obs.generalized_jacobian_state(m.bodies, m.arms, m.system, state._buffer)
+    return _GENERALIZED_JACOBIAN.call(m.bodies, m.arms, m.system, state._buffer)
 
 
 def constraint_jacobian(system, state: State) -> np.ndarray:
