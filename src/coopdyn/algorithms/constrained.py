@@ -6,8 +6,9 @@
    ``(Λ⁻¹ + W M_o⁻¹ Wᵀ) f_e = a_open + W M_o⁻¹ b_o − Ẇ v_o``, with the mobility
    ``Λ⁻¹ = J H⁻¹ Jᵀ`` computed in O(n) from the articulated inertias by force propagators
    (below) — no ``H`` and no inverse is formed;
-3. constrained correction (Eq. 22, slip 5): ``ν̇ = ν̇_open − H⁻¹ Jᵀ f_e`` by one more ABA
-   sweep with the wrenches ``−f_e`` on the end-effectors, and ``M_o a_o + b_o = Wᵀ f_e``.
+3. constrained correction (Eq. 22, slip 5): ``ν̇ = ν̇_open − H⁻¹ Jᵀ f_e``: the wrenches
+   ``−f_e`` on the end-effectors reach the joints and the base through the propagators of
+   step 2, so one outward sweep gives it; and ``M_o a_o + b_o = Wᵀ f_e``.
 
 Mobility. A unit wrench on EE ``j`` reaches body ``i`` of its arm as ``F_i`` (6×6), with
 ``F_p = (1 − U_i D_i⁻¹ S_iᵀ) F_i`` toward the base (all in the base-centred coordinates of
@@ -31,7 +32,7 @@ from coopdyn.algorithms.aba import (
     aba_inward, aba_outward, base_factor, base_response, true_base_acceleration,
 )
 from coopdyn.algorithms.cframe import (
-    base_motion_to_c, dot6, ee_accelerations_c_into, ee_twists_c_into, ee_wrench_to_c_into,
+    base_motion_to_c, dot6, ee_accelerations_c_into, ee_twists_c_into,
 )
 from coopdyn.algorithms.dense import back_substitute, forward_substitute, inverse3, spd_solve
 from coopdyn.algorithms.kinematics import base_rotation
@@ -49,15 +50,15 @@ STATUS_NONFINITE = 3  # NaN or infinite inputs
 
 
 @jit
-def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0):
+def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0, w):
     """Add every arm's own block of ``Λ⁻¹`` to ``K`` (6m, 6m) and leave its base propagators in ``F0``.
 
     Row ``c`` of ``F0[j]`` (6, 6) is the ``c``-th unit world wrench at EE ``j`` (moments, then
     forces, about the EE origin) about ``O``, as it reaches the current body of arm ``j``; on
-    return, as it reaches the base. Indexed, not sliced: views in these loops cost
-    reference counting.
+    return, as it reaches the base. Row ``i`` of ``w`` (n, 6) is ``w_i = S_iᵀ F_i``: what each
+    unit EE wrench does to joint ``i`` (rows of bodies on no arm's path are left untouched).
+    Indexed, not sliced: views in these loops cost reference counting.
     """
-    w = np.empty(6)
     for j in range(arms.shape[0]):
         for a in range(6):
             for c in range(6):
@@ -74,11 +75,11 @@ def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0):
                 t = 0.0
                 for k in range(6):
                     t += F0[j, c, k] * S[i, k]
-                w[c] = t
+                w[i, c] = t
             for a in range(6):
-                wa = w[a] * inv
+                wa = w[i, a] * inv
                 for c in range(a, 6):
-                    K[o + a, o + c] += wa * w[c]
+                    K[o + a, o + c] += wa * w[i, c]
                 for k in range(6):
                     F0[j, a, k] -= wa * U[i, k]
             i = bodies[i].parent
@@ -183,39 +184,40 @@ def payload_terms(arms, system, ee_R, ee_p, ee_V):
 
 
 @jit
-def constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd, dpA, da):
-    """``Δν̇ = −H⁻¹ Jᵀ f_e`` by an ABA bias sweep with the payload's reaction on the EEs.
+def constraint_correction(bodies, arms, system, S, U, D, L0, F0, w, f_e, dqdd, da):
+    """``Δν̇ = −H⁻¹ Jᵀ f_e`` (Eq. 22, slip 5): the payload's reaction ``−f_e`` on the EEs.
 
-    Returns the base part (6,) in ``C`` and fills ``dqdd`` (n,); ``dpA`` (n+1, 6, entry n
-    the base) and ``da`` (n, 6) are scratch (their contents are overwritten).
+    It reaches joint ``i`` of arm ``j`` as the bias ``−w_i · f_e,j`` and the base as
+    ``F_0ʲᵀ f_e,j``, by the propagators :func:`arm_mobility_into` left in ``w`` (n, 6) and
+    ``F0`` (m, 6, 6), so one outward sweep remains. Returns the base part (6,) in ``C`` and
+    fills ``dqdd`` (n,); ``da`` (n, 6) is scratch.
     """
     n = bodies.shape[0]
-    for i in range(n + 1):
-        for k in range(6):
-            dpA[i, k] = 0.0
-    du = np.empty(n)
-    for j in range(arms.shape[0]):       # pᴬ holds −f_ext, and f_ext = −f_e
-        ee_wrench_to_c_into(ee_p, pb, f_e, j, 1.0, dpA[arms[j].last])
-    for i in range(n - 1, -1, -1):
-        du[i] = -dot6(S[i], dpA[i])
-        g = du[i] / D[i]
-        p = bodies[i].parent
-        if p < 0 and system[0].fixed_base:
-            continue
-        t = n if p < 0 else p
-        for k in range(6):
-            dpA[t, k] += dpA[i, k] + U[i, k] * g
+    for i in range(n):
+        dqdd[i] = 0.0                    # Δu, until the outward sweep turns it into Δq̈
+    floating = not system[0].fixed_base
     da0 = np.zeros(6)
-    if not system[0].fixed_base:
-        for k in range(6):
-            da0[k] = -dpA[n, k]
+    for j in range(arms.shape[0]):
+        i = arms[j].last
+        while i >= 0:
+            t = 0.0
+            for c in range(6):
+                t += w[i, c] * f_e[j, c]
+            dqdd[i] -= t
+            i = bodies[i].parent
+        if floating:                     # −Σ_j F_0ʲᵀ f_e,j, the base's bias
+            for c in range(6):
+                fc = f_e[j, c]
+                for k in range(6):
+                    da0[k] -= F0[j, c, k] * fc
+    if floating:
         forward_substitute(L0, da0)
         back_substitute(L0, da0)
     for i in range(n):
         p = bodies[i].parent
         for k in range(6):
             da[i, k] = da0[k] if p < 0 else da[p, k]
-        dqdd[i] = (du[i] - dot6(U[i], da[i])) / D[i]
+        dqdd[i] = (dqdd[i] - dot6(U[i], da[i])) / D[i]
         for k in range(6):
             da[i, k] += S[i, k] * dqdd[i]
     return da0
@@ -288,7 +290,8 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     for j in range(m):
         for k in range(6):
             rhs[6 * j + k] = acc[j, k]
-    arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0)
+    w = c                                        # c is free after the open chain: w_i rows
+    arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0, w)
     if not s.fixed_base:
         base_coupling_into(L0, F0, K)
     ee_twists_c_into(arms, ee_p, pb, v, ee_V)
@@ -310,8 +313,8 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     for j in range(m):
         for k in range(6):
             f_e[j, k] = (ell if k < 3 else 1.0) * g[6 * j + k]
-    # 3. constrained correction (pA and a are free now: scratch)
-    da0 = constraint_correction(bodies, arms, system, S, U, D, L0, ee_p, pb, f_e, dqdd, pA, a)
+    # 3. constrained correction (a is free now: scratch)
+    da0 = constraint_correction(bodies, arms, system, S, U, D, L0, F0, w, f_e, dqdd, a)
     for i in range(n):
         out[6 + i] += dqdd[i]
     fo = np.zeros(6)
