@@ -35,14 +35,11 @@ _NONE6 = np.zeros((0, 6))
 class _Packed(tuple):
     """A result viewing one packed, read-only output array of a kernel (internal).
 
-    A tuple ``(out, n, m)`` underneath, so it is immutable and cheap to make.
+    A tuple ``(out, n, m)`` underneath, so it is immutable and cheap to make: ``cls((out, n,
+    m))`` once ``out`` is read-only (a ``__new__`` of its own would double the cost).
     """
 
     __slots__ = ()
-
-    def __new__(cls, out: np.ndarray, n: int, m: int):
-        out.setflags(False)              # read-only; positional is twice as fast as write=False
-        return tuple.__new__(cls, (out, n, m))
 
     def __repr__(self) -> str:
         fields = ", ".join(f"{k}={np.array2string(getattr(self, k), precision=4)}" for k in self._fields)
@@ -187,7 +184,8 @@ def forward_dynamics(system, state: State, tau, base_wrench=None, *,
         raise _nonfinite("forward_dynamics")
     if status == _fd.STATUS_SINGULAR_MASS:
         raise np.linalg.LinAlgError("forward_dynamics: the joint-space inertia is not positive definite")
-    return ForwardDynamics(out, m.n_joints, n_arms)
+    out.setflags(False)                  # read-only; positional is twice as fast as write=False
+    return ForwardDynamics((out, m.n_joints, n_arms))
 
 
 def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches=None, *,
@@ -217,7 +215,8 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
     _INVERSE.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab, solve_base, known, f_int, out)
     if out.item(-1) == _fd.STATUS_NONFINITE:
         raise _nonfinite("inverse_dynamics")
-    return InverseDynamics(out, m.n_joints, m.n_arms)
+    out.setflags(False)
+    return InverseDynamics((out, m.n_joints, m.n_arms))
 
 
 class ForwardDynamicsBatch(tuple):
