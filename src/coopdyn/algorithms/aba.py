@@ -15,7 +15,7 @@ import numpy as np
 
 from coopdyn._jit import jit
 from coopdyn.algorithms.cframe import (
-    base_motion_to_c, c_to_base, dot6, ee_wrench_to_c_into, joint_velocity_product_into,
+    base_motion_to_c, c_to_base_into, dot6, ee_wrench_to_c_into, joint_velocity_product_into,
     tree_state,
 )
 from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
@@ -113,14 +113,18 @@ def aba_outward(bodies, S, c, U, D, u, a0, a, qdd):
 
 
 @jit
-def true_base_acceleration(system, Rb, a0):
-    """Undo the gravity shift of ``a0`` (``C``) and return the base-twist derivative (6,), base frame."""
-    if system[0].fixed_base:
-        return np.zeros(6)
-    t = np.empty(6)
-    for k in range(6):
-        t[k] = a0[k] + (system[0].gravity[k - 3] if k >= 3 else 0.0)
-    return c_to_base(Rb, t)
+def true_base_acceleration_into(system, Rb, a0, out):
+    """Undo the gravity shift of ``a0`` (``C``): the base-twist derivative (6,), base frame, into
+    ``out`` (zeros for a fixed base)."""
+    s = system[0]
+    if s.fixed_base:
+        for k in range(6):
+            out[k] = 0.0
+        return
+    c_to_base_into(Rb, a0, out)
+    g = s.gravity
+    for k in range(3):                   # a0 = a − [0; g] in C, so add R_bᵀ g back
+        out[3 + k] += Rb[0, k] * g[0] + Rb[1, k] * g[1] + Rb[2, k] * g[2]
 
 
 @jit
@@ -148,7 +152,9 @@ def aba(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, ee_f):
     a = np.empty((n, 6))
     qdd = np.empty(n)
     aba_outward(bodies, S, c, U, D, u, a0, a, qdd)
-    return true_base_acceleration(system, Rb, a0), qdd
+    base_acc = np.empty(6)
+    true_base_acceleration_into(system, Rb, a0, base_acc)
+    return base_acc, qdd
 
 
 @jit

@@ -24,8 +24,9 @@ from coopdyn.spatial.linalg3 import matmul3_into, zero_fill
 
 
 @jit_inline
-def rotate_inertia_into(m, h_b, Ib_b, R, p, h, Ib, T):
-    """Rigid inertia ``(m, h_b, Ī_b)`` about a frame at ``p`` with axes ``R`` → about ``O``, world axes.
+def rotate_inertia_into(m, h_b, Ib_b, R, p0, p1, p2, h, Ib, T):
+    """Rigid inertia ``(m, h_b, Ī_b)`` about a frame at ``p = (p0, p1, p2)`` with axes ``R`` → about
+    ``O``, world axes.
 
     ``y = R h_b``, ``h = y + m p``, ``Ī = R Ī_b Rᵀ − m p̃ p̃ − p̃ ỹ − ỹ p̃`` (RBDA eq. 2.66), i.e.
     ``Ī = R Ī_b Rᵀ + (m |p|² + 2 p·y) 1 − m p pᵀ − p yᵀ − y pᵀ``. ``T`` (3, 3) is scratch.
@@ -33,7 +34,6 @@ def rotate_inertia_into(m, h_b, Ib_b, R, p, h, Ib, T):
     y0 = R[0, 0] * h_b[0] + R[0, 1] * h_b[1] + R[0, 2] * h_b[2]
     y1 = R[1, 0] * h_b[0] + R[1, 1] * h_b[1] + R[1, 2] * h_b[2]
     y2 = R[2, 0] * h_b[0] + R[2, 1] * h_b[1] + R[2, 2] * h_b[2]
-    p0, p1, p2 = p[0], p[1], p[2]
     h[0] = y0 + m * p0
     h[1] = y1 + m * p1
     h[2] = y2 + m * p2
@@ -79,22 +79,19 @@ def c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib):
     """
     n = bodies.shape[0]
     joint_motions_into(bodies, Rw, pw, pb, S)
-    d = np.empty(3)
     T = np.empty((3, 3))
     for i in range(n):
         b = bodies[i]
-        for k in range(3):
-            d[k] = pw[i, k] - pb[k]
         mass[i] = b.mass
-        rotate_inertia_into(b.mass, b.h, b.Ibar, Rw[i], d, h[i], Ib[i], T)
+        rotate_inertia_into(b.mass, b.h, b.Ibar, Rw[i], pw[i, 0] - pb[0], pw[i, 1] - pb[1],
+                            pw[i, 2] - pb[2], h[i], Ib[i], T)
     s = system[0]
     mass[n] = s.base_mass
-    d[0], d[1], d[2] = 0.0, 0.0, 0.0
     if s.fixed_base:
         zero_fill(h[n])
         zero_fill(Ib[n])
     else:
-        rotate_inertia_into(s.base_mass, s.base_h, s.base_Ibar, Rb, d, h[n], Ib[n], T)
+        rotate_inertia_into(s.base_mass, s.base_h, s.base_Ibar, Rb, 0.0, 0.0, 0.0, h[n], Ib[n], T)
 
 
 @jit_inline
@@ -108,12 +105,18 @@ def base_motion_to_c(Rb, V):
 
 
 @jit_inline
-def c_to_base(Rb, X):
+def c_to_base_into(Rb, X, out):
     """A motion or force (6,) in ``C`` → base frame at the base origin: ``[R_bᵀ a; R_bᵀ b]``."""
-    out = np.empty(6)
     for k in range(3):
         out[k] = Rb[0, k] * X[0] + Rb[1, k] * X[1] + Rb[2, k] * X[2]
         out[3 + k] = Rb[0, k] * X[3] + Rb[1, k] * X[4] + Rb[2, k] * X[5]
+
+
+@jit_inline
+def c_to_base(Rb, X):
+    """:func:`c_to_base_into` into a new (6,) array."""
+    out = np.empty(6)
+    c_to_base_into(Rb, X, out)
     return out
 
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.aba import (
-    aba_inward, aba_outward, base_factor, base_response, true_base_acceleration,
+    aba_inward, aba_outward, base_factor, base_response, true_base_acceleration_into,
 )
 from coopdyn.algorithms.cframe import (
     base_motion_to_c, dot6, ee_accelerations_c_into, ee_twists_c_into,
@@ -40,7 +40,7 @@ from coopdyn.algorithms.payload import (
     grasp_offsets_into, payload_bias, payload_pose, payload_twist, payload_world_inertia,
 )
 from coopdyn.algorithms.cframe import tree_state
-from coopdyn.spatial.linalg3 import all_finite, copy_into, zero_fill
+from coopdyn.spatial.linalg3 import all_finite, zero_fill
 
 STATUS_OK = 0
 STATUS_SINGULAR_MASS = 1
@@ -143,19 +143,20 @@ def payload_mobility_into(offsets, Iinv, mass, K):
 @jit
 def payload_rhs_into(offsets, Iinv, mass, b_o, v_o, out):
     """``out += W M_o⁻¹ b_o − Ẇ v_o`` (6m,): per grasp ``[I⁻¹ b_n; b_f/m − r_j × I⁻¹ b_n − ω × (ω × r_j)]``."""
-    bn = np.empty(3)
-    for a in range(3):
-        bn[a] = Iinv[a, 0] * b_o[0] + Iinv[a, 1] * b_o[1] + Iinv[a, 2] * b_o[2]
+    n0 = Iinv[0, 0] * b_o[0] + Iinv[0, 1] * b_o[1] + Iinv[0, 2] * b_o[2]      # I⁻¹ b_n
+    n1 = Iinv[1, 0] * b_o[0] + Iinv[1, 1] * b_o[1] + Iinv[1, 2] * b_o[2]
+    n2 = Iinv[2, 0] * b_o[0] + Iinv[2, 1] * b_o[1] + Iinv[2, 2] * b_o[2]
     w = v_o[:3]
     for j in range(offsets.shape[0]):
         r = offsets[j]
         o = 6 * j
         wr0, wr1, wr2 = w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]
-        for a in range(3):
-            out[o + a] += bn[a]
-        out[o + 3] += b_o[3] / mass - (r[1] * bn[2] - r[2] * bn[1]) - (w[1] * wr2 - w[2] * wr1)
-        out[o + 4] += b_o[4] / mass - (r[2] * bn[0] - r[0] * bn[2]) - (w[2] * wr0 - w[0] * wr2)
-        out[o + 5] += b_o[5] / mass - (r[0] * bn[1] - r[1] * bn[0]) - (w[0] * wr1 - w[1] * wr0)
+        out[o] += n0
+        out[o + 1] += n1
+        out[o + 2] += n2
+        out[o + 3] += b_o[3] / mass - (r[1] * n2 - r[2] * n1) - (w[1] * wr2 - w[2] * wr1)
+        out[o + 4] += b_o[4] / mass - (r[2] * n0 - r[0] * n2) - (w[2] * wr0 - w[0] * wr2)
+        out[o + 5] += b_o[5] / mass - (r[0] * n1 - r[1] * n0) - (w[0] * wr1 - w[1] * wr0)
 
 
 @jit
@@ -265,7 +266,6 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     a = np.empty((n, 6))
     D = np.empty(n)
     u = np.empty(n)
-    dqdd = np.empty(n)
     L0 = np.zeros((6, 6))
     K = np.zeros((6 * m, 6 * m))
     rhs = np.empty(6 * m)
@@ -273,16 +273,16 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     ee_V = np.empty((m, 6))
     F0 = np.empty((m, 6, 6))
     zero_fill(out)
-    # 1. open chain
+    # 1. open chain (acc[:0]: no EE wrenches)
     aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
-               base_motion_to_c(Rb, base_wrench), ee_p, pb, np.empty((0, 6)), IA, pA, c, U, D, u)
+               base_motion_to_c(Rb, base_wrench), ee_p, pb, acc[:0], IA, pA, c, U, D, u)
     if not base_factor(system, IA[n], L0):
         out[-1] = STATUS_SINGULAR_MASS
         return
     a0 = base_response(system, L0, pA[n])
     aba_outward(bodies, S, c, U, D, u, a0, a, out[6:6 + n])
     if not s.has_payload:
-        copy_into(true_base_acceleration(system, Rb, a0), out[:6])
+        true_base_acceleration_into(system, Rb, a0, out[:6])
         out[-1] = STATUS_OK
         return
     # 2. end-effector wrenches from the payload's dynamics
@@ -313,7 +313,8 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     for j in range(m):
         for k in range(6):
             f_e[j, k] = (ell if k < 3 else 1.0) * g[6 * j + k]
-    # 3. constrained correction (a is free now: scratch)
+    # 3. constrained correction (u and a are free now: its Δq̈ and scratch)
+    dqdd = u
     da0 = constraint_correction(bodies, arms, system, S, U, D, L0, F0, w, f_e, dqdd, a)
     for i in range(n):
         out[6 + i] += dqdd[i]
@@ -331,5 +332,5 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
         out[9 + n + k] = fo[3 + k] / s.payload_mass
     for k in range(6):
         a0[k] += da0[k]
-    copy_into(true_base_acceleration(system, Rb, a0), out[:6])
+    true_base_acceleration_into(system, Rb, a0, out[:6])
     out[-1] = STATUS_OK if regular else STATUS_REDUNDANT

@@ -185,8 +185,11 @@ def inverse3(A):
     inv[2, 0] = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
     inv[2, 1] = A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]
     inv[2, 2] = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
-    det = A[0, 0] * inv[0, 0] + A[0, 1] * inv[1, 0] + A[0, 2] * inv[2, 0]
-    return inv / det
+    rdet = 1.0 / (A[0, 0] * inv[0, 0] + A[0, 1] * inv[1, 0] + A[0, 2] * inv[2, 0])
+    for i in range(3):
+        for j in range(3):
+            inv[i, j] *= rdet
+    return inv
 
 
 @jit

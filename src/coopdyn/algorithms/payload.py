@@ -105,12 +105,13 @@ def payload_bias(system, I_world, omega):
     """Bias ``b_o = [ω × I ω; −m g]`` of ``M_o a_o + b_o = Wᵀ f_e`` (Eq. 17–18), world frame."""
     s = system[0]
     b = np.empty(6)
-    Iw = np.empty(3)
-    for i in range(3):
-        Iw[i] = I_world[i, 0] * omega[0] + I_world[i, 1] * omega[1] + I_world[i, 2] * omega[2]
-    b[0] = omega[1] * Iw[2] - omega[2] * Iw[1]
-    b[1] = omega[2] * Iw[0] - omega[0] * Iw[2]
-    b[2] = omega[0] * Iw[1] - omega[1] * Iw[0]
+    w0, w1, w2 = omega[0], omega[1], omega[2]
+    l0 = I_world[0, 0] * w0 + I_world[0, 1] * w1 + I_world[0, 2] * w2     # I ω
+    l1 = I_world[1, 0] * w0 + I_world[1, 1] * w1 + I_world[1, 2] * w2
+    l2 = I_world[2, 0] * w0 + I_world[2, 1] * w1 + I_world[2, 2] * w2
+    b[0] = w1 * l2 - w2 * l1
+    b[1] = w2 * l0 - w0 * l2
+    b[2] = w0 * l1 - w1 * l0
     for k in range(3):
         b[3 + k] = -s.payload_mass * s.gravity[k]
     return b
