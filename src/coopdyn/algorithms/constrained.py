@@ -35,6 +35,7 @@ from coopdyn.algorithms.cframe import (
     base_motion_to_c, dot6, ee_accelerations_c_into, ee_twists_c_into,
 )
 from coopdyn.algorithms.dense import back_substitute, forward_substitute, inverse3, spd_solve
+from coopdyn.algorithms.distribution import resultant
 from coopdyn.algorithms.kinematics import base_rotation
 from coopdyn.algorithms.payload import (
     grasp_offsets_into, payload_bias, payload_pose, payload_twist, payload_world_inertia,
@@ -318,15 +319,9 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
     da0 = constraint_correction(bodies, arms, system, S, U, D, L0, F0, w, f_e, dqdd, a)
     for i in range(n):
         out[6 + i] += dqdd[i]
-    fo = np.zeros(6)
-    for j in range(m):                                        # Wᵀ f − b_o, then M_o⁻¹
-        rj = offsets[j]
-        fj = f_e[j]
-        fo[0] += fj[0] + rj[1] * fj[5] - rj[2] * fj[4] - b_o[0] / m
-        fo[1] += fj[1] + rj[2] * fj[3] - rj[0] * fj[5] - b_o[1] / m
-        fo[2] += fj[2] + rj[0] * fj[4] - rj[1] * fj[3] - b_o[2] / m
-        for k in range(3):
-            fo[3 + k] += fj[3 + k] - b_o[3 + k] / m
+    fo = resultant(offsets, f_e)                              # a_o = M_o⁻¹ (Wᵀ f_e − b_o)
+    for k in range(6):
+        fo[k] -= b_o[k]
     for k in range(3):
         out[6 + n + k] = Iinv[k, 0] * fo[0] + Iinv[k, 1] * fo[1] + Iinv[k, 2] * fo[2]
         out[9 + n + k] = fo[3 + k] / s.payload_mass
