@@ -18,6 +18,11 @@ slicing in their loops, and the kernels with many array arguments that a hot cal
 are inlined into it (``jit_inline``). ``benchmarks/kernel_lint.py`` lists the lines that
 break these rules (slice assignment, ``@``, an array chosen by a condition in a loop).
 
+Each array a kernel allocates costs about 30 ns (allocation, free and its reference count):
+small temporaries are scalars, and results are written into the caller's arrays
+(``*_into``). Carving many arrays out of one block is no cure: the views lose the no-alias
+facts separate allocations give LLVM, and measured slower.
+
 From Python, Numba's dispatcher types every argument on every call to choose the compiled
 variant (about 0.1 µs per array, 0.5–0.9 µs per call here). The public functions check their
 arguments anyway, so they call their hottest kernels through :class:`Entry` instead.
