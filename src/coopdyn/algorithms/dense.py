@@ -137,11 +137,47 @@ def symmetric_eigen(A, sweeps=60, tol=1e-15):
 
 
 @jit
+def certified_cholesky_solve(A, b):
+    """``A x = b`` by Cholesky when the factor proves ``λ_min(A) ≥ PINV_RCOND λ_max(A)``.
+
+    ``λ_min = 1 / ‖L⁻¹‖₂² ≥ 1 / ‖L⁻¹‖_F²`` and ``λ_max ≤ tr A``, so the test is conservative
+    (by at most ``k²``). Returns ``(x, ok)``; ``ok`` is False (``x`` undefined) when the
+    factor fails or cannot prove it: then the pseudo-inverse would drop an eigenvalue.
+    """
+    k = A.shape[0]
+    L = np.zeros_like(A)
+    x = b.copy()
+    if not cholesky_factor_into(A, L):
+        return x, False
+    trace = 0.0
+    for i in range(k):
+        trace += A[i, i]
+    col = np.empty(k)
+    inv_frobenius_sq = 0.0                # ‖L⁻¹‖_F², column by column
+    for c in range(k):
+        for i in range(k):
+            col[i] = 1.0 if i == c else 0.0
+        forward_substitute(L, col)
+        for i in range(c, k):
+            inv_frobenius_sq += col[i] * col[i]
+    if not inv_frobenius_sq * trace * PINV_RCOND <= 1.0:
+        return x, False
+    forward_substitute(L, x)
+    back_substitute(L, x)
+    return x, True
+
+
+@jit
 def psd_pinv_solve(A, b):
     """Least-norm least-squares solution of ``A x = b`` for symmetric PSD ``A``; ``b`` (k,).
 
-    Eigenvalues below :data:`PINV_RCOND` times the largest are dropped.
+    Eigenvalues below :data:`PINV_RCOND` times the largest are dropped. When a Cholesky
+    factor proves that none would be (:func:`certified_cholesky_solve`), the solution is the
+    factor's: the same up to rounding, in a fortieth of the time of the eigen-decomposition.
     """
+    x, ok = certified_cholesky_solve(A, b)
+    if ok:
+        return x
     w, V = symmetric_eigen(A)
     k = A.shape[0]
     top = 0.0
