@@ -155,6 +155,14 @@ def test_state_checks():
                  q=np.zeros(3), qd=np.zeros(3))
     with pytest.raises(ValueError, match="NaN"):
         cd.State.at_rest(s, q=[0.0, np.nan, 0.0])
+    rest = cd.State.at_rest(s)
+    for field, size in (("base_position", 3), ("base_twist", 6), ("qd", 3)):
+        bad = np.zeros(size)
+        bad[-1] = np.inf
+        with pytest.raises(ValueError, match=f"State.{field} contains NaN or infinite"):
+            rest.replace(**{field: bad})
+        with pytest.raises(ValueError, match=f"State.{field} must have shape"):
+            rest.replace(**{field: np.zeros(size + 1)})
     with pytest.raises(ValueError, match="3 joints"):
         cd.forward_kinematics(s, cd.State(base_position=np.zeros(3), base_quaternion=[0, 0, 0, 1],
                                           base_twist=np.zeros(6), q=np.zeros(4), qd=np.zeros(4)))

@@ -14,13 +14,14 @@ from coopdyn.spatial.linalg3 import all_finite
 _UNIT_QUATERNION_TOLERANCE = 1e-6
 
 
+_FIELDS = ("base_position", "base_quaternion", "base_twist", "q", "qd")
+
+
 def _vector(name: str, value, size: int | None) -> np.ndarray:
-    a = np.array(value, dtype=np.float64).reshape(-1) if np.ndim(value) else np.array([value], float)
+    """``value`` flattened to float64 (a view when it already is), its size checked."""
+    a = np.asarray(value, dtype=np.float64).reshape(-1)
     if size is not None and a.shape != (size,):
         raise ValueError(f"State.{name} must have shape ({size},), got {np.shape(value)}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"State.{name} contains NaN or infinite values")
-    a.flags.writeable = False
     return a
 
 
@@ -53,30 +54,29 @@ class State:
 
     def __post_init__(self):
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
-        position = _vector("base_position", self.base_position, 3)
-        quat = _vector("base_quaternion", self.base_quaternion, 4)
+        q = _vector("q", self.q, None)
+        n = q.shape[0]
+        x = np.empty(13 + 2 * n)          # one buffer; the fields are views into it
+        x[0:3] = _vector("base_position", self.base_position, 3)
+        x[3:7] = _vector("base_quaternion", self.base_quaternion, 4)
+        x[7:13] = _vector("base_twist", self.base_twist, 6)
+        x[13:13 + n] = q
+        x[13 + n:] = _vector("qd", self.qd, n)
+        view = x.view()
+        view.flags.writeable = False
+        fields = (view[0:3], view[3:7], view[7:13], view[13:13 + n], view[13 + n:])
+        if not all_finite(x):             # one check of the whole buffer; then name the field
+            name = next(k for k, a in zip(_FIELDS, fields) if not np.all(np.isfinite(a)))
+            raise ValueError(f"State.{name} contains NaN or infinite values")
+        quat = x[3:7]
         norm = float(np.sqrt(quat @ quat))
         if abs(norm - 1.0) > _UNIT_QUATERNION_TOLERANCE:
             raise ValueError(f"State.base_quaternion must have unit norm, got norm {norm:.9g}")
-        twist = _vector("base_twist", self.base_twist, 6)
-        q = _vector("q", self.q, None)
-        qd = _vector("qd", self.qd, q.shape[0])
-        n = q.shape[0]
-        x = np.empty(13 + 2 * n)          # one buffer; the fields are views into it
-        x[0:3] = position
-        x[3:7] = quat / norm
-        x[7:13] = twist
-        x[13:13 + n] = q
-        x[13 + n:] = qd
+        quat /= norm
         set_("_buffer", x)               # writeable, for the kernels only (one compiled variant)
-        view = x.view()
-        view.flags.writeable = False
         set_("vector", view)
-        set_("base_position", view[0:3])
-        set_("base_quaternion", view[3:7])
-        set_("base_twist", view[7:13])
-        set_("q", view[13:13 + n])
-        set_("qd", view[13 + n:])
+        for name, a in zip(_FIELDS, fields):
+            set_(name, a)
 
     @classmethod
     def at_rest(cls, system, q=None, *, base_position=(0.0, 0.0, 0.0),
