@@ -41,7 +41,12 @@ class PosePath:
             raise ValueError("PosePath needs one pose per waypoint time (at least one)")
         if np.any(np.diff(t) <= 0.0):
             raise ValueError("PosePath.times must be strictly increasing")
-        for name, a in (("times", t), ("poses", T)):
+        # per segment, derived once: the rotation log u (world: R_k u) and the displacement
+        u = np.array([so3_log(np.ascontiguousarray(Ta[:3, :3].T @ Tb[:3, :3]))
+                      for Ta, Tb in zip(T[:-1], T[1:])]).reshape(-1, 3)
+        axis = np.einsum("kij,kj->ki", T[:-1, :3, :3], u)
+        dp = T[1:, :3, 3] - T[:-1, :3, 3]
+        for name, a in (("times", t), ("poses", T), ("_log", u), ("_axis", axis), ("_step", dp)):
             a.flags.writeable = False
             object.__setattr__(self, name, a)
 
@@ -71,14 +76,14 @@ class PosePath:
         if t >= times[-1]:
             return poses[-1].copy(), np.zeros(6), np.zeros(6)
         k = int(np.searchsorted(times, t, side="right") - 1)
-        span = times[k + 1] - times[k]
+        span = float(times[k + 1] - times[k])
         s, ds, dds = minimum_jerk((t - times[k]) / span)
-        Ta, Tb = poses[k], poses[k + 1]
-        Ra = Ta[:3, :3]
-        u = so3_log(np.ascontiguousarray(Ra.T @ Tb[:3, :3]))
-        dp = Tb[:3, 3] - Ta[:3, 3]
-        pose = homogeneous(Ra @ so3_exp(s * u), Ta[:3, 3] + s * dp)
-        axis = Ra @ u
-        twist = np.concatenate([axis * ds, dp * ds]) / span
-        acc = np.concatenate([axis * dds, dp * dds]) / (span * span)
+        Ta = poses[k]
+        dp = self._step[k]
+        pose = homogeneous(Ta[:3, :3] @ so3_exp(s * self._log[k]), Ta[:3, 3] + s * dp)
+        twist = np.empty(6)
+        acc = np.empty(6)
+        rate, rate2 = ds / span, dds / (span * span)
+        twist[:3], twist[3:] = self._axis[k] * rate, dp * rate
+        acc[:3], acc[3:] = self._axis[k] * rate2, dp * rate2
         return pose, twist, acc
