@@ -98,7 +98,8 @@ class State:
         n = (x.shape[0] - 13) // 2
         if x.ndim != 1 or x.shape[0] != 13 + 2 * n:
             raise ValueError(f"a state vector has 13 + 2n entries, got shape {x.shape}")
-        quat = x[3:7] / np.linalg.norm(x[3:7])
+        quat = x[3:7]
+        quat = quat / np.sqrt(quat @ quat)
         return cls(base_position=x[0:3], base_quaternion=quat, base_twist=x[7:13],
                    q=x[13:13 + n], qd=x[13 + n:])
 

@@ -42,11 +42,8 @@ def pack_state(state: State) -> np.ndarray:
 
 
 def unpack_state(x: np.ndarray, n: int) -> State:
-    """The :class:`State` of a state vector."""
-    quat = x[3:7]
-    quat = quat / np.sqrt(quat @ quat)
-    return State(base_position=x[0:3], base_quaternion=quat, base_twist=x[7:13],
-                 q=x[13:13 + n], qd=x[13 + n:13 + 2 * n])
+    """The :class:`State` of a state vector (its first ``13 + 2n`` entries)."""
+    return State.from_vector(x[:13 + 2 * n])
 
 
 def _profile_arrays(base_wrench):
