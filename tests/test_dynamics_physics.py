@@ -221,18 +221,37 @@ def test_nonfinite_inputs_are_rejected_by_the_kernels():
         cd.forward_dynamics(system, state, np.zeros(3))
 
 
-def test_dynamics_results_are_read_only():
+def test_results_are_read_only():
     s = cd.examples.load()
     st = cd.close_chain(s, cd.State.at_rest(s))
+    kin = cd.forward_kinematics(s, st)
     fd = cd.forward_dynamics(s, st, np.zeros(s.n_joints))
     inv = cd.inverse_dynamics(s, st, fd.qdd)
     X = np.tile(st.vector, (2, 1))
     n = s.n_joints
     batch = cd.forward_dynamics_batch(s, X[:, 0:3], X[:, 3:7], X[:, 7:13], X[:, 13:13 + n],
                                       X[:, 13 + n:], np.zeros((2, n)))
-    for array in (fd.qdd, fd.ee_wrenches, inv.tau, inv.base_wrench, batch.qdd):
+    for array in (kin.ee_poses, kin.closure_error, fd.qdd, fd.ee_wrenches, inv.tau,
+                  inv.base_wrench, batch.qdd):
         with pytest.raises(ValueError, match="read-only"):
             array[0] = 1.0
+
+
+def test_result_objects_print_and_compare_by_identity():
+    """The packed results (a tuple of arrays underneath) print every field by name, and
+    compare by identity: element-wise array equality has no single truth value."""
+    s = cd.examples.load()
+    bare = cd.System(replace(s.description, payload=None))
+    st = cd.close_chain(s, cd.State.at_rest(s))
+    kin, bare_kin = cd.forward_kinematics(s, st), cd.forward_kinematics(bare, st)
+    fd = cd.forward_dynamics(s, st, np.zeros(s.n_joints))
+    assert bare_kin.payload_pose is None and "payload_pose=None" in repr(bare_kin)
+    np.testing.assert_array_equal(bare_kin.ee_poses, kin.ee_poses)
+    for result in (kin, fd):
+        text = repr(result)
+        assert all(f"{name}=" in text for name in result._fields)
+        assert result == result and result != type(result)(tuple(result))
+    assert len({kin, fd}) == 2
 
 
 def test_entry_points_receive_only_checked_arrays():

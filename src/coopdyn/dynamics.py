@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import Entry
+from coopdyn._packed import Packed
 from coopdyn.algorithms import aba as _aba
 from coopdyn.algorithms import consistent as _cons
 from coopdyn.algorithms import constrained as _fd
@@ -32,21 +33,7 @@ from coopdyn.state import State, check_state, check_vector
 _NONE6 = np.zeros((0, 6))
 
 
-class _Packed(tuple):
-    """A result viewing one packed, read-only output array of a kernel (internal).
-
-    A tuple ``(out, n, m)`` underneath, so it is immutable and cheap to make: ``cls((out, n,
-    m))`` once ``out`` is read-only (a ``__new__`` of its own would double the cost).
-    """
-
-    __slots__ = ()
-
-    def __repr__(self) -> str:
-        fields = ", ".join(f"{k}={np.array2string(getattr(self, k), precision=4)}" for k in self._fields)
-        return f"{type(self).__name__}({fields})"
-
-
-class ForwardDynamics(_Packed):
+class ForwardDynamics(Packed):
     """Result of :func:`forward_dynamics` (immutable; arrays are read-only views).
 
     qdd : (n,) joint accelerations, rad/s² or m/s².
@@ -84,7 +71,7 @@ class ForwardDynamics(_Packed):
         return bool(self[0][-1] == _fd.STATUS_OK)
 
 
-class InverseDynamics(_Packed):
+class InverseDynamics(Packed):
     """Result of :func:`inverse_dynamics` (immutable; arrays are read-only views).
 
     tau : (n,) joint torques (N·m) or forces (N).

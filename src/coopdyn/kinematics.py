@@ -9,11 +9,11 @@ momentum is ``[L about the world origin; p]`` in the world frame.
 from __future__ import annotations
 
 from collections import namedtuple
-from dataclasses import dataclass
 
 import numpy as np
 
 from coopdyn._jit import Entry
+from coopdyn._packed import Packed
 from coopdyn.algorithms import closure as _closure
 from coopdyn.algorithms import momentum as _mom
 from coopdyn.algorithms import observables as _obs
@@ -63,9 +63,8 @@ def _rotate_motions(R, v, transpose=False) -> np.ndarray:
                                                 np.einsum(spec, R, v[:, 3:])], axis=1))
 
 
-@dataclass(frozen=True, eq=False)
-class Kinematics:
-    """Poses at one state, all in the world frame (m).
+class Kinematics(Packed):
+    """Poses at one state, all in the world frame (m); immutable, arrays are read-only views.
 
     base_pose : (4, 4). link_poses : (n, 4, 4) link frames. ee_poses : (m, 4, 4)
     end-effector frames. payload_pose : (4, 4) payload frame (origin at its COM), from
@@ -74,11 +73,29 @@ class Kinematics:
     implies; zero for arm 0 and without a payload.
     """
 
-    base_pose: np.ndarray
-    link_poses: np.ndarray
-    ee_poses: np.ndarray
-    payload_pose: np.ndarray | None
-    closure_error: np.ndarray
+    __slots__ = ()
+    _fields = ("base_pose", "link_poses", "ee_poses", "payload_pose", "closure_error")
+
+    @property
+    def base_pose(self) -> np.ndarray:
+        return self[0][0]
+
+    @property
+    def link_poses(self) -> np.ndarray:
+        return self[0][1:self[1] + 1]
+
+    @property
+    def ee_poses(self) -> np.ndarray:
+        n, m = self[1], self[2]
+        return self[0][n + 1:n + 1 + m]
+
+    @property
+    def payload_pose(self) -> np.ndarray | None:
+        return self[0][-1] if self[4] else None
+
+    @property
+    def closure_error(self) -> np.ndarray:
+        return self[3]
 
 
 def forward_kinematics(system, state: State) -> Kinematics:
@@ -89,9 +106,9 @@ def forward_kinematics(system, state: State) -> Kinematics:
     poses = np.empty((n + n_arms + 2, 4, 4))
     closure = np.empty((n_arms, 6))
     _POSES.call(m.bodies, m.arms, m.system, state._buffer, poses, closure)
-    return Kinematics(base_pose=poses[0], link_poses=poses[1:n + 1],
-                      ee_poses=poses[n + 1:n + 1 + n_arms],
-                      payload_pose=poses[-1] if m.has_payload else None, closure_error=closure)
+    poses.setflags(False)
+    closure.setflags(False)
+    return Kinematics((poses, n, n_arms, closure, m.has_payload))
 
 
 def link_velocities(system, state: State, *, prescribed_motion=None) -> np.ndarray:
