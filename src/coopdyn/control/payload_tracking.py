@@ -43,6 +43,8 @@ class PayloadTracking:
         self.path = path
         self.kp, self.kd = second_order(bandwidth)
         self.kp_ang, self.kd_ang = second_order(attitude_bandwidth or bandwidth)
+        self._kp6 = np.repeat([self.kp_ang, self.kp], 3)      # per [ω; v] component
+        self._kd6 = np.repeat([self.kd_ang, self.kd], 3)
         self.squeeze = None if squeeze is None else np.asarray(squeeze, float).reshape(system.n_arms, 6)
         self.base_controller = base_controller
         self.posture = system.model.home.copy() if posture is None else \
@@ -55,29 +57,33 @@ class PayloadTracking:
 
     def command(self, t, state) -> np.ndarray:
         """The commanded payload acceleration ``a*`` (6,) ``[ω̇; a_com]``, world."""
-        T_ref, V_ref, A_ref = self.path.sample(t)
-        T = forward_kinematics(self.system, state).payload_pose
-        e = pose_error(T, T_ref)
-        e_v = V_ref - payload_twist(self.system, state)
-        a = A_ref.copy()
-        a[:3] += self.kd_ang * e_v[:3] + self.kp_ang * e[:3]
-        a[3:] += self.kd * e_v[3:] + self.kp * e[3:]
-        return a
+        return self._command(t, state, self._payload_pose(state))
 
     def internal_wrenches(self, state) -> np.ndarray | None:
         """The squeeze set point (m, 6) rotated into the world frame."""
-        if self.squeeze is None:
-            return None
-        R = forward_kinematics(self.system, state).payload_pose[:3, :3]
-        return np.concatenate([self.squeeze[:, :3] @ R.T, self.squeeze[:, 3:] @ R.T], axis=1)
+        return self._internal_wrenches(self._payload_pose(state))
 
     def __call__(self, t, state):
         fb = None
         if self.base_controller is not None and not self.system.fixed_base:
             fb = self.base_controller(t, state)[1]
+        T = self._payload_pose(state)
         preferred = self.kp_null * (self.posture - state.q) - self.kd_null * state.qd
-        qdd, _ = consistent_accelerations(self.system, state, self.command(t, state),
+        qdd, _ = consistent_accelerations(self.system, state, self._command(t, state, T),
                                           qdd_preferred=preferred, base_wrench=fb)
-        inv = inverse_dynamics(self.system, state, qdd, internal_wrenches=self.internal_wrenches(state),
+        inv = inverse_dynamics(self.system, state, qdd, internal_wrenches=self._internal_wrenches(T),
                                base_wrench=fb)
         return inv.tau, fb
+
+    def _payload_pose(self, state) -> np.ndarray:
+        return forward_kinematics(self.system, state).payload_pose
+
+    def _command(self, t, state, T) -> np.ndarray:
+        T_ref, V_ref, A_ref = self.path.sample(t)
+        e_v = V_ref - payload_twist(self.system, state)
+        return A_ref + self._kd6 * e_v + self._kp6 * pose_error(T, T_ref)
+
+    def _internal_wrenches(self, T) -> np.ndarray | None:
+        if self.squeeze is None:
+            return None
+        return (self.squeeze.reshape(-1, 3) @ T[:3, :3].T).reshape(-1, 6)   # R n_j and R f_j
