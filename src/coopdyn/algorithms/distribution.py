@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.algorithms.dense import cholesky_solve
+from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
 
 
 @jit
@@ -39,6 +39,14 @@ def resultant(offsets, f_e):
 @jit
 def minimum_norm_distribution(offsets, l2, f_o):
     """The ``Q``-least ``f_e`` (m, 6) with ``Wᵀ f_e = f_o``: ``Q⁻¹W (WᵀQ⁻¹W)⁻¹ f_o`` (``l2 = ℓ²``)."""
+    f_e = np.empty((offsets.shape[0], 6))
+    minimum_norm_distribution_into(offsets, l2, f_o, f_e)
+    return f_e
+
+
+@jit
+def minimum_norm_distribution_into(offsets, l2, f_o, f_e):
+    """:func:`minimum_norm_distribution` into ``f_e`` (m, 6)."""
     m = offsets.shape[0]
     G = np.zeros((6, 6))                  # Σ_j W_jᵀ Q⁻¹ W_j
     for j in range(m):
@@ -59,15 +67,16 @@ def minimum_norm_distribution(offsets, l2, f_o):
     for a in range(3):
         for b in range(3):
             G[3 + b, a] = G[a, 3 + b]
-    lam, ok = cholesky_solve(G, f_o)
-    f_e = np.empty((m, 6))
+    lam = f_o.copy()
+    cholesky_factor_into(G, G)            # positive definite: ℓ² > 0 and the force block is m 1
+    forward_substitute(G, lam)
+    back_substitute(G, lam)
     for j in range(m):                    # f_j = Q⁻¹ W_j λ = [ℓ² λ_n; λ_f − r_j × λ_n]
         r = offsets[j]
         f_e[j, 0], f_e[j, 1], f_e[j, 2] = l2 * lam[0], l2 * lam[1], l2 * lam[2]
         f_e[j, 3] = lam[3] - (r[1] * lam[2] - r[2] * lam[1])
         f_e[j, 4] = lam[4] - (r[2] * lam[0] - r[0] * lam[2])
         f_e[j, 5] = lam[5] - (r[0] * lam[1] - r[1] * lam[0])
-    return f_e
 
 
 @jit
@@ -77,16 +86,24 @@ def distribute(offsets, l2, f_o, f_int):
     ``P_N f_int = f_int − f_min(Wᵀ f_int)``, so ``f_e = f_min(f_o − Wᵀ f_int) + f_int``.
     ``f_int`` (m, 6) or (0, 6) for none.
     """
+    f_e = np.empty((offsets.shape[0], 6))
+    distribute_into(offsets, l2, f_o, f_int, f_e)
+    return f_e
+
+
+@jit
+def distribute_into(offsets, l2, f_o, f_int, f_e):
+    """:func:`distribute` into ``f_e`` (m, 6)."""
     if f_int.shape[0] == 0:
-        return minimum_norm_distribution(offsets, l2, f_o)
+        minimum_norm_distribution_into(offsets, l2, f_o, f_e)
+        return
     rest = resultant(offsets, f_int)
     for k in range(6):
         rest[k] = f_o[k] - rest[k]
-    f_e = minimum_norm_distribution(offsets, l2, rest)
+    minimum_norm_distribution_into(offsets, l2, rest, f_e)
     for j in range(f_e.shape[0]):
         for k in range(6):
             f_e[j, k] += f_int[j, k]
-    return f_e
 
 
 @jit

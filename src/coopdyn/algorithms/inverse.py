@@ -24,12 +24,12 @@ import numpy as np
 
 from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.cframe import (
-    base_motion_to_c, c_to_base, dot6, ee_accelerations_c_into, ee_twists_c_into,
+    base_motion_to_c, c_to_base_into, dot6, ee_accelerations_c_into, ee_twists_c_into,
     ee_wrench_to_c_into, tree_state,
 )
 from coopdyn.algorithms.constrained import STATUS_NONFINITE, payload_terms
-from coopdyn.algorithms.dense import cholesky_solve
-from coopdyn.algorithms.distribution import distribute
+from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
+from coopdyn.algorithms.distribution import distribute_into
 from coopdyn.algorithms.kinematics import base_rotation
 from coopdyn.algorithms.rnea import accelerations_into, rnea_sweep, shifted_base_acceleration
 from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_matrix_into
@@ -37,60 +37,78 @@ from coopdyn.spatial.linalg3 import all_finite, zero_fill
 
 
 @jit
-def payload_acceleration(ee_acc0, ee_V0, ee_p0, p_o):
+def payload_acceleration_into(ee_acc0, ee_V0, ee_p0, p_o, a):
     """Payload ``[ω̇; a_com]`` (6,) carried rigidly by arm 0's EE (classical acceleration of the COM)."""
     w = ee_V0[:3]
     wd = ee_acc0[:3]
     d0, d1, d2 = p_o[0] - ee_p0[0], p_o[1] - ee_p0[1], p_o[2] - ee_p0[2]
     x0, x1, x2 = w[1] * d2 - w[2] * d1, w[2] * d0 - w[0] * d2, w[0] * d1 - w[1] * d0   # ω × d
-    a = ee_acc0.copy()
-    a[3] += wd[1] * d2 - wd[2] * d1 + w[1] * x2 - w[2] * x1
-    a[4] += wd[2] * d0 - wd[0] * d2 + w[2] * x0 - w[0] * x2
-    a[5] += wd[0] * d1 - wd[1] * d0 + w[0] * x1 - w[1] * x0
-    return a
+    for k in range(3):
+        a[k] = ee_acc0[k]
+    a[3] = ee_acc0[3] + wd[1] * d2 - wd[2] * d1 + w[1] * x2 - w[2] * x1
+    a[4] = ee_acc0[4] + wd[2] * d0 - wd[0] * d2 + w[2] * x0 - w[0] * x2
+    a[5] = ee_acc0[5] + wd[0] * d1 - wd[1] * d0 + w[0] * x1 - w[1] * x0
+
+
+@jit
+def payload_wrench_into(system, I_o, a_o, b_o, f):
+    """``f_o = M_o a_o + b_o`` (6,), Eq. 17, world frame at the COM, into ``f``."""
+    for k in range(3):
+        f[k] = b_o[k] + I_o[k, 0] * a_o[0] + I_o[k, 1] * a_o[1] + I_o[k, 2] * a_o[2]
+        f[3 + k] = b_o[3 + k] + system[0].payload_mass * a_o[3 + k]
 
 
 @jit
 def payload_wrench(system, I_o, a_o, b_o):
-    """``f_o = M_o a_o + b_o`` (6,), Eq. 17, world frame at the COM."""
+    """:func:`payload_wrench_into` into a new (6,) array."""
     f = np.empty(6)
-    for k in range(3):
-        f[k] = b_o[k] + I_o[k, 0] * a_o[0] + I_o[k, 1] * a_o[1] + I_o[k, 2] * a_o[2]
-        f[3 + k] = b_o[3 + k] + system[0].payload_mass * a_o[3 + k]
+    payload_wrench_into(system, I_o, a_o, b_o, f)
     return f
 
 
 @jit
-def payload_inertia_about_add(system, I_o, d, mc, hc, Ic):
-    """Add the payload's inertia about ``O`` (COM at ``d``, world axes) to ``(mc, hc, Ic)``.
+def payload_inertia_about_add(system, I_o, d0, d1, d2, A):
+    """Add the payload's spatial inertia about ``O`` (COM at ``d``, world axes) to ``A`` (6, 6).
 
-    ``(m, m d, I_o + m (|d|² 1 − d dᵀ))``: the ``T_oᵀ M_o T_o`` of the base equation.
+    ``(m, m d, I_o + m (|d|² 1 − d dᵀ))`` in the layout of ``rigid_inertia_matrix_into``:
+    the ``T_oᵀ M_o T_o`` of the base equation.
     """
     m = system[0].payload_mass
-    dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-    mc[0] += m
+    dd = d0 * d0 + d1 * d1 + d2 * d2
+    d = (d0, d1, d2)
     for k in range(3):
-        hc[k] += m * d[k]
+        A[3 + k, 3 + k] += m
         for l in range(3):
-            Ic[k, l] += I_o[k, l] + m * ((dd if k == l else 0.0) - d[k] * d[l])
+            A[k, l] += I_o[k, l] + m * ((dd if k == l else 0.0) - d[k] * d[l])
+    h0, h1, h2 = m * d0, m * d1, m * d2              # h̃ and h̃ᵀ blocks
+    A[0, 4] -= h2
+    A[0, 5] += h1
+    A[1, 3] += h2
+    A[1, 5] -= h0
+    A[2, 3] -= h1
+    A[2, 4] += h0
+    A[4, 0] -= h2
+    A[5, 0] += h1
+    A[3, 1] += h2
+    A[5, 1] -= h0
+    A[3, 2] -= h1
+    A[4, 2] += h0
 
 
 @jit
-def composite_inertias(bodies, mass, h, Ib):
-    """Composite inertias in ``C`` (n+1 entries, the last the whole tree with the base): sums."""
+def accumulate_composites(bodies, mass, h, Ib):
+    """Turn the inertias in ``C`` (n+1 entries, the last the base) into composites, in place:
+    each body's subtree summed into it (in ``C`` composites simply add); entry ``n`` becomes the
+    whole tree with the base."""
     n = bodies.shape[0]
-    mc = mass.copy()
-    hc = h.copy()
-    Ic = Ib.copy()
     for i in range(n - 1, -1, -1):
         p = bodies[i].parent
         t = n if p < 0 else p
-        mc[t] += mc[i]
+        mass[t] += mass[i]
         for k in range(3):
-            hc[t, k] += hc[i, k]
+            h[t, k] += h[i, k]
             for l in range(3):
-                Ic[t, k, l] += Ic[i, k, l]
-    return mc, hc, Ic
+                Ib[t, k, l] += Ib[i, k, l]
 
 
 @jit
@@ -121,80 +139,82 @@ def rigid_acceleration_add(a0, d0, d1, d2, out):
 
 
 @jit_inline
-def closed_chain_inverse(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc, solve_base,
-                         base_wrench, f_int):
-    """Inverse dynamics of the closed chain.
+def closed_chain_inverse_into(bodies, arms, system, q, qd, Rb, pb, Vb, qdd, base_acc, solve_base,
+                              base_wrench, f_int, out):
+    """Inverse dynamics of the closed chain, packed into ``out`` (:func:`inverse_layout`; status 0).
 
     base_acc (6,) the base-twist derivative, used when ``solve_base`` is False (free-flying;
     zeros for a fixed base). solve_base True: the base acceleration is solved for the given
     ``base_wrench`` (6,) (zero: free-floating). f_int (m, 6) requested internal wrenches or
-    (0, 6). Returns ``(tau (n,), base_wrench (6,), base_acc (6,), payload_acc (6,),
-    ee_f (m, 6), residual (m, 6))``; residual is the acceleration-level closure error of
-    each arm (zero for closure-consistent ``q̈``), world ``[ω̇; a]``.
+    (0, 6). The residual is the acceleration-level closure error of each arm (zero for
+    closure-consistent ``q̈``), world ``[ω̇; a]``.
     """
     n = bodies.shape[0]
     m = arms.shape[0]
     s = system[0]
     solve = solve_base and not s.fixed_base
+    zero_fill(out)
+    o = n + 6 * m
+    tau, f_e = out[:n], out[n:o].reshape(m, 6)
+    ab, fb, a_o = out[o:o + 6], out[o + 6:o + 12], out[o + 12:o + 18]
+    residual = out[o + 18:o + 18 + 6 * m].reshape(m, 6)
     Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(bodies, arms, system, q, qd, Rb, pb, Vb)
-    ab = np.zeros(6) if (s.fixed_base or solve) else base_acc.copy()
+    if not (s.fixed_base or solve):
+        for k in range(6):
+            ab[k] = base_acc[k]
     a0 = shifted_base_acceleration(system, Rb, ab)
     a = np.empty((n, 6))
     accelerations_into(bodies, S, v, a0, qd, qdd, a)
-    tau = np.empty(n)
     f = np.empty((n, 6))
-    f0 = rnea_sweep(bodies, arms, system, S, mass, h, Ib, v, v0, a, a0, ee_p, pb,
-                    np.zeros((0, 6)), tau, f)
-    a_o = np.zeros(6)
-    f_e = np.zeros((m, 6))
-    residual = np.zeros((m, 6))
-    d = np.zeros(3)
+    f0 = rnea_sweep(bodies, arms, system, S, mass, h, Ib, v, v0, a, a0, ee_p, pb, f[:0], tau, f)
+    d0 = d1 = d2 = 0.0                                  # the payload COM from O
     if s.has_payload:
         ee_V = np.empty((m, 6))
         ee_twists_c_into(arms, ee_p, pb, v, ee_V)
         R_o, p_o, offsets, I_o, v_o, b_o = payload_terms(arms, system, ee_R, ee_p, ee_V)
         ee_acc = np.empty((m, 6))
         ee_accelerations_c_into(arms, ee_p, pb, v, a, s.gravity, ee_acc)
-        a_o = payload_acceleration(ee_acc[0], ee_V[0], ee_p[0], p_o)
-        for k in range(3):
-            d[k] = p_o[k] - pb[k]
+        payload_acceleration_into(ee_acc[0], ee_V[0], ee_p[0], p_o, a_o)
+        d0, d1, d2 = p_o[0] - pb[0], p_o[1] - pb[1], p_o[2] - pb[2]
+        fo = np.empty(6)
     if solve:
-        mc, hc, Ic = composite_inertias(bodies, mass, h, Ib)
+        accumulate_composites(bodies, mass, h, Ib)         # the body inertias are not needed again
         rhs = base_motion_to_c(Rb, base_wrench)
         for k in range(6):
             rhs[k] -= f0[k]
-        m_all = mc[n:n + 1].copy()                          # tree (+ payload) about O
-        h_all = hc[n].copy()
-        I_all = Ic[n].copy()
+        A = np.empty((6, 6))
+        rigid_inertia_matrix_into(mass[n], h[n], Ib[n], A)  # the tree (+ payload) about O
         if s.has_payload:          # the payload rides on the base: its inertia and wrench at O
-            payload_inertia_about_add(system, I_o, d, m_all, h_all, I_all)
-            fo = payload_wrench(system, I_o, a_o, b_o)
-            rhs[0] -= fo[0] + d[1] * fo[5] - d[2] * fo[4]
-            rhs[1] -= fo[1] + d[2] * fo[3] - d[0] * fo[5]
-            rhs[2] -= fo[2] + d[0] * fo[4] - d[1] * fo[3]
+            payload_inertia_about_add(system, I_o, d0, d1, d2, A)
+            payload_wrench_into(system, I_o, a_o, b_o, fo)
+            rhs[0] -= fo[0] + d1 * fo[5] - d2 * fo[4]
+            rhs[1] -= fo[1] + d2 * fo[3] - d0 * fo[5]
+            rhs[2] -= fo[2] + d0 * fo[4] - d1 * fo[3]
             for k in range(3):
                 rhs[3 + k] -= fo[3 + k]
-        A = np.empty((6, 6))
-        rigid_inertia_matrix_into(m_all[0], h_all, I_all, A)
-        da0, ok = cholesky_solve(A, rhs)
+        cholesky_factor_into(A, A)                         # SPD: the base's own mass is in it
+        forward_substitute(A, rhs)
+        back_substitute(A, rhs)
+        da0 = rhs
         if s.has_payload:
-            rigid_acceleration_add(da0, d[0], d[1], d[2], a_o)           # a_o += T_o a_0
+            rigid_acceleration_add(da0, d0, d1, d2, a_o)                  # a_o += T_o a_0
             for j in range(m):     # and every EE: in C the base acceleration reaches all links as is
                 rigid_acceleration_add(da0, ee_p[j, 0] - pb[0], ee_p[j, 1] - pb[1],
                                        ee_p[j, 2] - pb[2], ee_acc[j])
         F = np.empty(6)
         for i in range(n):                                   # τ += Sᵀ I^c_i a_0
-            rigid_inertia_apply_into(mc[i], hc[i], Ic[i], da0, F)
+            rigid_inertia_apply_into(mass[i], h[i], Ib[i], da0, F)
             tau[i] += dot6(S[i], F)
-        rigid_inertia_apply_into(mc[n], hc[n], Ic[n], da0, F)
+        rigid_inertia_apply_into(mass[n], h[n], Ib[n], da0, F)
         for k in range(6):
             f0[k] += F[k]
-        ab = c_to_base(Rb, da0)
+        c_to_base_into(Rb, da0, ab)
     if s.has_payload:
-        f_e = distribute(offsets, s.grasp_length_sq, payload_wrench(system, I_o, a_o, b_o), f_int)
+        payload_wrench_into(system, I_o, a_o, b_o, fo)
+        distribute_into(offsets, s.grasp_length_sq, fo, f_int, f_e)
         ee_wrench_terms(bodies, arms, S, ee_p, pb, f_e, tau, f0)
         grasp_residual_into(offsets, a_o, v_o, ee_acc, residual)
-    return tau, c_to_base(Rb, f0), ab, a_o, f_e, residual
+    c_to_base_into(Rb, f0, fb)
 
 
 @jit
@@ -222,31 +242,16 @@ def inverse_layout(n, m):
 @jit
 def inverse_state_into(bodies, arms, system, x, qdd, base_acc, solve_base, base_wrench, f_int,
                        out):
-    """:func:`closed_chain_inverse` of the state vector ``x`` (13 + 2n,), packed into ``out``.
+    """:func:`closed_chain_inverse_into` of the state vector ``x`` (13 + 2n,), packed into ``out``.
 
     The last entry is the status: 0, or ``STATUS_NONFINITE`` (3) for NaN or infinite inputs.
     """
     n = bodies.shape[0]
-    m = arms.shape[0]
     if not (all_finite(x) and all_finite(qdd) and all_finite(base_acc) and all_finite(base_wrench)
             and all_finite(f_int.reshape(-1))):
         zero_fill(out)
         out[-1] = STATUS_NONFINITE
         return
-    tau, fb, ab, a_o, f_e, res = closed_chain_inverse(
-        bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n], base_rotation(x[3:7]), x[0:3],
-        x[7:13], qdd, base_acc, solve_base, base_wrench, f_int)
-    o = 0
-    for i in range(n):
-        out[o + i] = tau[i]
-    o += n
-    for j in range(m):
-        for k in range(6):
-            out[o + 6 * j + k] = f_e[j, k]
-            out[o + 6 * m + 18 + 6 * j + k] = res[j, k]
-    o += 6 * m
-    for k in range(6):
-        out[o + k] = ab[k]
-        out[o + 6 + k] = fb[k]
-        out[o + 12 + k] = a_o[k]
-    out[-1] = 0.0
+    closed_chain_inverse_into(bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n],
+                              base_rotation(x[3:7]), x[0:3], x[7:13], qdd, base_acc, solve_base,
+                              base_wrench, f_int, out)
