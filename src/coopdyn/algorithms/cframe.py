@@ -20,16 +20,16 @@ import numpy as np
 from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.kinematics import world_frames
 from coopdyn.model.compiled import REVOLUTE
-from coopdyn.spatial.linalg3 import matmul3_into, zero_fill
+from coopdyn.spatial.linalg3 import congruence3_into, zero_fill
 
 
 @jit_inline
-def rotate_inertia_into(m, h_b, Ib_b, R, p0, p1, p2, h, Ib, T):
+def rotate_inertia_into(m, h_b, Ib_b, R, p0, p1, p2, h, Ib):
     """Rigid inertia ``(m, h_b, Ī_b)`` about a frame at ``p = (p0, p1, p2)`` with axes ``R`` → about
     ``O``, world axes.
 
     ``y = R h_b``, ``h = y + m p``, ``Ī = R Ī_b Rᵀ − m p̃ p̃ − p̃ ỹ − ỹ p̃`` (RBDA eq. 2.66), i.e.
-    ``Ī = R Ī_b Rᵀ + (m |p|² + 2 p·y) 1 − m p pᵀ − p yᵀ − y pᵀ``. ``T`` (3, 3) is scratch.
+    ``Ī = R Ī_b Rᵀ + (m |p|² + 2 p·y) 1 − m p pᵀ − p yᵀ − y pᵀ``.
     """
     y0 = R[0, 0] * h_b[0] + R[0, 1] * h_b[1] + R[0, 2] * h_b[2]
     y1 = R[1, 0] * h_b[0] + R[1, 1] * h_b[1] + R[1, 2] * h_b[2]
@@ -37,22 +37,19 @@ def rotate_inertia_into(m, h_b, Ib_b, R, p0, p1, p2, h, Ib, T):
     h[0] = y0 + m * p0
     h[1] = y1 + m * p1
     h[2] = y2 + m * p2
-    matmul3_into(R, Ib_b, T)
+    congruence3_into(R, Ib_b, Ib)
     diag = m * (p0 * p0 + p1 * p1 + p2 * p2) + 2.0 * (p0 * y0 + p1 * y1 + p2 * y2)
     mp0, mp1, mp2 = m * p0 + y0, m * p1 + y1, m * p2 + y2   # m p + y, so m p pᵀ + y pᵀ = (m p + y) pᵀ
     # the outer terms: m p pᵀ + p yᵀ + y pᵀ = (m p + y) pᵀ + p yᵀ
-    r00 = T[0, 0] * R[0, 0] + T[0, 1] * R[0, 1] + T[0, 2] * R[0, 2]
-    r01 = T[0, 0] * R[1, 0] + T[0, 1] * R[1, 1] + T[0, 2] * R[1, 2]
-    r02 = T[0, 0] * R[2, 0] + T[0, 1] * R[2, 1] + T[0, 2] * R[2, 2]
-    r11 = T[1, 0] * R[1, 0] + T[1, 1] * R[1, 1] + T[1, 2] * R[1, 2]
-    r12 = T[1, 0] * R[2, 0] + T[1, 1] * R[2, 1] + T[1, 2] * R[2, 2]
-    r22 = T[2, 0] * R[2, 0] + T[2, 1] * R[2, 1] + T[2, 2] * R[2, 2]
-    Ib[0, 0] = r00 + diag - mp0 * p0 - p0 * y0
-    Ib[1, 1] = r11 + diag - mp1 * p1 - p1 * y1
-    Ib[2, 2] = r22 + diag - mp2 * p2 - p2 * y2
-    Ib[0, 1] = Ib[1, 0] = r01 - mp0 * p1 - p0 * y1
-    Ib[0, 2] = Ib[2, 0] = r02 - mp0 * p2 - p0 * y2
-    Ib[1, 2] = Ib[2, 1] = r12 - mp1 * p2 - p1 * y2
+    Ib[0, 0] += diag - mp0 * p0 - p0 * y0
+    Ib[1, 1] += diag - mp1 * p1 - p1 * y1
+    Ib[2, 2] += diag - mp2 * p2 - p2 * y2
+    Ib[0, 1] += -mp0 * p1 - p0 * y1
+    Ib[0, 2] += -mp0 * p2 - p0 * y2
+    Ib[1, 2] += -mp1 * p2 - p1 * y2
+    Ib[1, 0] = Ib[0, 1]
+    Ib[2, 0] = Ib[0, 2]
+    Ib[2, 1] = Ib[1, 2]
 
 
 @jit
@@ -79,19 +76,18 @@ def c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib):
     """
     n = bodies.shape[0]
     joint_motions_into(bodies, Rw, pw, pb, S)
-    T = np.empty((3, 3))
     for i in range(n):
         b = bodies[i]
         mass[i] = b.mass
         rotate_inertia_into(b.mass, b.h, b.Ibar, Rw[i], pw[i, 0] - pb[0], pw[i, 1] - pb[1],
-                            pw[i, 2] - pb[2], h[i], Ib[i], T)
+                            pw[i, 2] - pb[2], h[i], Ib[i])
     s = system[0]
     mass[n] = s.base_mass
     if s.fixed_base:
         zero_fill(h[n])
         zero_fill(Ib[n])
     else:
-        rotate_inertia_into(s.base_mass, s.base_h, s.base_Ibar, Rb, 0.0, 0.0, 0.0, h[n], Ib[n], T)
+        rotate_inertia_into(s.base_mass, s.base_h, s.base_Ibar, Rb, 0.0, 0.0, 0.0, h[n], Ib[n])
 
 
 @jit_inline

@@ -16,7 +16,7 @@ import numpy as np
 from coopdyn._jit import jit, jit_inline
 from coopdyn.spatial.linalg3 import matmul3_into, zero_fill
 from coopdyn.spatial.motion import motion_transform_into
-from coopdyn.spatial.rotation import quat_to_rotation
+from coopdyn.spatial.rotation import normalized_quat_to_rotation
 from coopdyn.model.compiled import REVOLUTE
 
 
@@ -29,8 +29,7 @@ def axis_index(joint_type):
 @jit
 def base_rotation(quat):
     """Base → world rotation (3, 3) from the base quaternion ``[x, y, z, w]`` (normalised here)."""
-    n = np.sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3])
-    return quat_to_rotation(quat / n)
+    return normalized_quat_to_rotation(quat)
 
 
 @jit

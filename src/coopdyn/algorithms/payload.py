@@ -10,7 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.spatial.linalg3 import matmul3_abt_into, matmul3_into, matvec3_add_into, zero_fill
+from coopdyn.spatial.linalg3 import (
+    congruence3_into, matmul3_abt_into, matmul3_into, matvec3_add_into, zero_fill,
+)
 from coopdyn.spatial.rotation import so3_log
 
 
@@ -92,11 +94,8 @@ def payload_twist(ee_V0, ee_p0, p_o):
 @jit
 def payload_world_inertia(system, R_o):
     """Payload rotational inertia about its COM in world axes (3, 3), kg·m²: ``R I Rᵀ``."""
-    I = system[0].payload_inertia
-    T = np.empty((3, 3))
     out = np.empty((3, 3))
-    matmul3_into(R_o, I, T)
-    matmul3_abt_into(T, R_o, out)
+    congruence3_into(R_o, system[0].payload_inertia, out)
     return out
 
 

@@ -16,6 +16,19 @@ def matmul3_into(A, B, out):
 
 
 @jit_inline
+def congruence3_into(R, A, out):
+    """``out = R A Rᵀ`` for a symmetric 3×3 ``A``: the upper triangle row by row, mirrored (exactly
+    symmetric, no scratch; ``out`` must not alias ``R`` or ``A``)."""
+    for i in range(3):
+        t0 = R[i, 0] * A[0, 0] + R[i, 1] * A[1, 0] + R[i, 2] * A[2, 0]     # row i of R A
+        t1 = R[i, 0] * A[0, 1] + R[i, 1] * A[1, 1] + R[i, 2] * A[2, 1]
+        t2 = R[i, 0] * A[0, 2] + R[i, 1] * A[1, 2] + R[i, 2] * A[2, 2]
+        for l in range(i, 3):
+            out[i, l] = t0 * R[l, 0] + t1 * R[l, 1] + t2 * R[l, 2]
+            out[l, i] = out[i, l]
+
+
+@jit_inline
 def matmul3_transpose_into(A, B, out):
     """``out = (A B)ᵀ = Bᵀ Aᵀ`` for 3×3 matrices (``out`` must not alias ``A`` or ``B``)."""
     for i in range(3):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit, jit_inline
 
 _SMALL_ANGLE = 1e-6
 
@@ -111,21 +111,36 @@ def quat_normalize(quat):
     return q
 
 
+@jit_inline
+def _quat_rotation(quat, s):
+    """``R = 1 + s (w q̃ + q̃ q̃)`` (3, 3) of ``quat`` ``[x, y, z, w]``: ``s = 2`` for a unit
+    quaternion, ``2 / |q|²`` for the rotation of ``q / |q|``."""
+    x, y, z, w = quat[0], quat[1], quat[2], quat[3]
+    R = np.empty((3, 3))
+    R[0, 0] = 1.0 - s * (y * y + z * z)
+    R[0, 1] = s * (x * y - z * w)
+    R[0, 2] = s * (x * z + y * w)
+    R[1, 0] = s * (x * y + z * w)
+    R[1, 1] = 1.0 - s * (x * x + z * z)
+    R[1, 2] = s * (y * z - x * w)
+    R[2, 0] = s * (x * z - y * w)
+    R[2, 1] = s * (y * z + x * w)
+    R[2, 2] = 1.0 - s * (x * x + y * y)
+    return R
+
+
 @jit
 def quat_to_rotation(quat):
     """Unit quaternion ``[x, y, z, w]`` (4,) → rotation matrix (3, 3)."""
-    x, y, z, w = quat[0], quat[1], quat[2], quat[3]
-    R = np.empty((3, 3))
-    R[0, 0] = 1.0 - 2.0 * (y * y + z * z)
-    R[0, 1] = 2.0 * (x * y - z * w)
-    R[0, 2] = 2.0 * (x * z + y * w)
-    R[1, 0] = 2.0 * (x * y + z * w)
-    R[1, 1] = 1.0 - 2.0 * (x * x + z * z)
-    R[1, 2] = 2.0 * (y * z - x * w)
-    R[2, 0] = 2.0 * (x * z - y * w)
-    R[2, 1] = 2.0 * (y * z + x * w)
-    R[2, 2] = 1.0 - 2.0 * (x * x + y * y)
-    return R
+    return _quat_rotation(quat, 2.0)
+
+
+@jit
+def normalized_quat_to_rotation(quat):
+    """Quaternion ``[x, y, z, w]`` (4,) of any non-zero norm → the rotation (3, 3) of ``q / |q|``,
+    without forming ``q / |q|``."""
+    return _quat_rotation(quat, 2.0 / (quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2]
+                                       + quat[3] * quat[3]))
 
 
 @jit
