@@ -150,3 +150,40 @@ def test_spatial_inertia_parameters_shift_the_com_inertia(com):
     C = sp.skew(com)
     np.testing.assert_allclose(h, 2.0 * com, atol=0)
     np.testing.assert_allclose(Ibar, Ic + 2.0 * C @ C.T, atol=1e-13)       # RBDA eq. 2.63
+
+
+@given(seeds, st.floats(0.1, 10.0))
+def test_congruence_and_unnormalised_quaternion(seed, scale):
+    """``R A Rᵀ`` written out (exactly symmetric) and the rotation of ``q/|q|`` formed from ``q``."""
+    from coopdyn.spatial.linalg3 import congruence3_into
+    from coopdyn.spatial.rotation import normalized_quat_to_rotation
+
+    R = rotation(seed)
+    B = np.random.default_rng(seed).normal(size=(3, 3))
+    A = B + B.T
+    out = np.empty((3, 3))
+    congruence3_into(R, A, out)
+    np.testing.assert_allclose(out, R @ A @ R.T, atol=1e-13)
+    assert np.array_equal(out, out.T)
+    q = scale * sp.rotation_to_quat(R)
+    np.testing.assert_allclose(normalized_quat_to_rotation(q), R, atol=1e-14)
+
+
+@given(seeds, vec3, st.floats(0.1, 100.0))
+def test_payload_inertia_about_base_origin(seed, d, mass):
+    """The payload's 6×6 inertia about ``O`` added in place equals the rigid-inertia matrix of
+    ``(m, m d, I + m (|d|² 1 − d dᵀ))`` (parallel-axis theorem)."""
+    import coopdyn as cd
+    from coopdyn.algorithms.inverse import payload_inertia_about_add
+    from coopdyn.spatial.inertia import rigid_inertia_matrix_into
+
+    system = cd.examples.load().model.system.copy()
+    system["payload_mass"] = mass
+    B = np.random.default_rng(seed).normal(size=(3, 3))
+    I_o = B @ B.T
+    A = np.zeros((6, 6))
+    payload_inertia_about_add(system, I_o, d[0], d[1], d[2], A)
+    expected = np.empty((6, 6))
+    rigid_inertia_matrix_into(mass, mass * d, I_o + mass * (d @ d * np.eye(3) - np.outer(d, d)),
+                              expected)
+    np.testing.assert_allclose(A, expected, rtol=1e-13, atol=1e-12)

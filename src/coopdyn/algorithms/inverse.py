@@ -80,19 +80,11 @@ def payload_inertia_about_add(system, I_o, d0, d1, d2, A):
         A[3 + k, 3 + k] += m
         for l in range(3):
             A[k, l] += I_o[k, l] + m * ((dd if k == l else 0.0) - d[k] * d[l])
-    h0, h1, h2 = m * d0, m * d1, m * d2              # h̃ and h̃ᵀ blocks
-    A[0, 4] -= h2
-    A[0, 5] += h1
-    A[1, 3] += h2
-    A[1, 5] -= h0
-    A[2, 3] -= h1
-    A[2, 4] += h0
-    A[4, 0] -= h2
-    A[5, 0] += h1
-    A[3, 1] += h2
-    A[5, 1] -= h0
-    A[3, 2] -= h1
-    A[4, 2] += h0
+        a, b = (k + 1) % 3, (k + 2) % 3      # h̃ (upper right) and h̃ᵀ (lower left), h = m d
+        A[k, 3 + a] -= m * d[b]
+        A[3 + a, k] -= m * d[b]
+        A[k, 3 + b] += m * d[a]
+        A[3 + b, k] += m * d[a]
 
 
 @jit
