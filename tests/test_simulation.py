@@ -277,6 +277,12 @@ def test_pose_path_minimum_jerk_on_so3():
                    scale=1.0 + np.abs(V).max())
         Vm, Vp = path.sample(t - h)[1], path.sample(t + h)[1]
         assert_rel(A, (Vp - Vm) / (2 * h), rtol=1e-5, scale=1.0 + np.abs(A).max())
+    for t, k in ((-1.0, 0), (0.0, 0), (3.0, 2), (7.0, 2)):        # held before and after
+        T, V, A = path.sample(t)
+        assert np.array_equal(T, path.poses[k]) and not V.any() and not A.any()
+    assert np.array_equal(PosePath.hold(path.poses[1]).sample(1.0)[0], path.poses[1])
+    with pytest.raises(ValueError, match="NaN"):
+        path.sample(float("nan"))
 
 
 def test_a_real_sigint_during_compiled_steps_keeps_the_trajectory(tmp_path):

@@ -13,14 +13,50 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coopdyn.spatial import homogeneous, rpy_to_rotation, so3_exp, so3_log
+from coopdyn._jit import jit
+from coopdyn.spatial import homogeneous, rpy_to_rotation, so3_log
+from coopdyn.spatial.rotation import so3_exp
 
 
+@jit
 def minimum_jerk(tau: float) -> tuple[float, float, float]:
     """``(s, ds/dτ, d²s/dτ²)`` of the minimum-jerk profile at ``τ ∈ [0, 1]``."""
     t2 = tau * tau
     return (t2 * tau * (10 - 15 * tau + 6 * t2), 30 * t2 * (1 - 2 * tau + t2),
             60 * tau * (1 - 3 * tau + 2 * t2))
+
+
+@jit
+def sample_into(times, poses, log, axis, step, t, pose, twist, acc):
+    """The path at ``t`` into ``pose`` (4, 4), ``twist`` (6,) ``[ω; v]`` and ``acc`` (6,) ``[ω̇; a]``,
+    world: segment ``k`` is ``(R_k exp(s û_k), p_k + s Δp_k)`` with ``ω = R_k u_k ṡ`` (``axis``)."""
+    K = times.shape[0]
+    held = not times[0] < t < times[K - 1]          # before the first or after the last waypoint
+    if held:
+        k = 0 if t <= times[0] else K - 1
+    else:
+        k = np.searchsorted(times, t, side="right") - 1
+    span = 1.0 if held else times[k + 1] - times[k]
+    s, ds, dds = (0.0, 0.0, 0.0) if held else minimum_jerk((t - times[k]) / span)
+    rate, rate2 = ds / span, dds / (span * span)
+    for i in range(3):
+        twist[i], twist[3 + i] = 0.0, 0.0
+        acc[i], acc[3 + i] = 0.0, 0.0
+        pose[3, i] = 0.0
+        pose[i, 3] = poses[k, i, 3]
+    pose[3, 3] = 1.0
+    for i in range(3):
+        for j in range(3):
+            pose[i, j] = poses[k, i, j]
+    if held:
+        return
+    E = so3_exp(s * log[k])
+    for i in range(3):
+        for j in range(3):
+            pose[i, j] = poses[k, i, 0] * E[0, j] + poses[k, i, 1] * E[1, j] + poses[k, i, 2] * E[2, j]
+        pose[i, 3] += s * step[k, i]
+        twist[i], twist[3 + i] = axis[k, i] * rate, step[k, i] * rate
+        acc[i], acc[3 + i] = axis[k, i] * rate2, step[k, i] * rate2
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,7 +80,7 @@ class PosePath:
         # per segment, derived once: the rotation log u (world: R_k u) and the displacement
         u = np.array([so3_log(np.ascontiguousarray(Ta[:3, :3].T @ Tb[:3, :3]))
                       for Ta, Tb in zip(T[:-1], T[1:])]).reshape(-1, 3)
-        axis = np.einsum("kij,kj->ki", T[:-1, :3, :3], u)
+        axis = np.ascontiguousarray(np.einsum("kij,kj->ki", T[:-1, :3, :3], u))
         dp = T[1:, :3, 3] - T[:-1, :3, 3]
         for name, a in (("times", t), ("poses", T), ("_log", u), ("_axis", axis), ("_step", dp)):
             a.flags.writeable = False
@@ -70,20 +106,9 @@ class PosePath:
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(pose (4, 4), twist (6,) [ω; v], acceleration (6,) [ω̇; a])`` at ``t``, world."""
-        times, poses = self.times, self.poses
-        if t <= times[0] or times.shape[0] == 1:
-            return poses[0].copy(), np.zeros(6), np.zeros(6)
-        if t >= times[-1]:
-            return poses[-1].copy(), np.zeros(6), np.zeros(6)
-        k = int(np.searchsorted(times, t, side="right") - 1)
-        span = float(times[k + 1] - times[k])
-        s, ds, dds = minimum_jerk((t - times[k]) / span)
-        Ta = poses[k]
-        dp = self._step[k]
-        pose = homogeneous(Ta[:3, :3] @ so3_exp(s * self._log[k]), Ta[:3, 3] + s * dp)
-        twist = np.empty(6)
-        acc = np.empty(6)
-        rate, rate2 = ds / span, dds / (span * span)
-        twist[:3], twist[3:] = self._axis[k] * rate, dp * rate
-        acc[:3], acc[3:] = self._axis[k] * rate2, dp * rate2
+        t = float(t)
+        if t != t:
+            raise ValueError("PosePath.sample: t is NaN")
+        pose, twist, acc = np.empty((4, 4)), np.empty(6), np.empty(6)
+        sample_into(self.times, self.poses, self._log, self._axis, self._step, t, pose, twist, acc)
         return pose, twist, acc
