@@ -134,7 +134,7 @@ _NO_EXTRA = np.zeros(0)
 # the kernels, called past Numba's per-call typing: every argument is checked or built below
 _FORWARD = Entry(_fd.forward_state_into)
 _INVERSE = Entry(_id.inverse_state_into)
-_CONSISTENT = Entry(_cons.accelerations_for_payload_state)
+_CONSISTENT = Entry(_cons.accelerations_for_payload_state_into)
 _CRBA = Entry(_crba.crba_state)
 _RNEA = Entry(_rnea.rnea_state)
 _ABA = Entry(_aba.aba_state)
@@ -322,13 +322,14 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     pref = np.zeros(m.n_joints) if qdd_preferred is None else check_vector(
         "qdd_preferred", qdd_preferred, m.n_joints)
     known = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
-    qdd, ab, res = _CONSISTENT.call(m.bodies, m.arms, m.system, state._buffer, a_o, ab, known,
-                                    mode, pref)
-    scale = max(1.0, float(np.abs(a_o).max()))
-    if np.abs(res).max() > 1e-8 * scale:
+    n = m.n_joints
+    out = np.empty(n + 8)
+    _CONSISTENT.call(m.bodies, m.arms, m.system, state._buffer, a_o, ab, known, mode, pref, out)
+    residual, scale = out.item(n + 6), out.item(n + 7)
+    if residual > 1e-8 * scale:
         raise ValueError(f"consistent_accelerations: the arms cannot give the payload this "
-                         f"acceleration (residual {np.abs(res).max():.3g})")
-    return qdd, ab
+                         f"acceleration (residual {residual:.3g})")
+    return out[:n], out[n:n + 6]
 
 
 # -- the open tree ---------------------------------------------------------------------------

@@ -15,7 +15,8 @@ import numpy as np
 
 from coopdyn._jit import jit
 from coopdyn.algorithms.cframe import (
-    base_motion_to_c, c_frame_into, c_velocities_into, ee_accelerations_c_into, ee_twists_c_into,
+    base_motion_to_c, c_frame_into, c_to_base, c_velocities_into, ee_accelerations_c_into,
+    ee_twists_c_into,
 )
 from coopdyn.algorithms.closure import stacked_jacobian
 from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms
@@ -26,11 +27,29 @@ from coopdyn.algorithms.dense import (
 from coopdyn.algorithms.inverse import payload_wrench
 from coopdyn.algorithms.kinematics import base_rotation, base_twist_map_into, forward_kinematics
 from coopdyn.algorithms.payload import grasp_map_into
-from coopdyn.algorithms.rnea import accelerations_into, rnea
+from coopdyn.algorithms.rnea import accelerations_into, rnea_sweep, shifted_base_acceleration
 
 FIXED = 0
 FREE_FLYING = 1
 FREE_FLOATING = 2
+
+
+@jit
+def base_bias(bodies, arms, system, Rb, pb, S, mass, h, Ib, v0, v, a_bias, ee_p):
+    """The base row ``C_b`` (6,) of the tree's bias forces (RNEA at ``ν̇ = 0``), base frame, from
+    the ``C`` quantities at hand: ``a_bias`` (n, 6) the link accelerations at ``ν̇ = 0`` without
+    gravity, to which the gravity shift ``[0; −g]`` adds uniformly (in ``C`` a base acceleration
+    reaches every link as it is)."""
+    n = bodies.shape[0]
+    a0 = shifted_base_acceleration(system, Rb, np.zeros(6))
+    a = np.empty((n, 6))
+    for i in range(n):
+        for k in range(6):
+            a[i, k] = a_bias[i, k] + a0[k]
+    f = np.empty((n, 6))
+    f0 = rnea_sweep(bodies, arms, system, S, mass, h, Ib, v, v0, a, a0, ee_p, pb, f[:0],
+                    np.empty(n), f)
+    return c_to_base(Rb, f0)
 
 
 @jit
@@ -50,7 +69,8 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     Ib = np.empty((n + 1, 3, 3))
     c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib)
     v = np.empty((n, 6))
-    c_velocities_into(bodies, S, base_motion_to_c(Rb, Vb), qd, v)
+    v0 = base_motion_to_c(Rb, Vb)
+    c_velocities_into(bodies, S, v0, qd, v)
     ee_V = np.empty((m, 6))
     ee_twists_c_into(arms, ee_p, pb, v, ee_V)
     R_o, p_o, offsets, I_o, v_o, b_o = payload_terms(arms, system, ee_R, ee_p, ee_V)
@@ -78,8 +98,7 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
         rhs -= matvec(Jb, ab)
     elif mode == FREE_FLOATING:
         H = crba(bodies, system, E, r)
-        Cb, Cq = rnea(bodies, arms, system, q, qd, Rb, pb, Vb, np.zeros(n), np.zeros(6),
-                      np.zeros((0, 6)))
+        Cb = base_bias(bodies, arms, system, Rb, pb, S, mass, h, Ib, v0, v, a_bias, ee_p)
         B = np.empty((6, 6))
         base_twist_map_into(Rb, pb, p_o, B)
         c0 = Cb + matvec_t(B, payload_wrench(system, I_o, payload_acc, b_o)) - base_wrench
@@ -98,10 +117,17 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
 
 
 @jit
-def accelerations_for_payload_state(bodies, arms, system, x, payload_acc, base_acc, base_wrench,
-                                    mode, qdd_preferred):
-    """:func:`accelerations_for_payload` at the state vector ``x`` (13 + 2n,)."""
+def accelerations_for_payload_state_into(bodies, arms, system, x, payload_acc, base_acc,
+                                         base_wrench, mode, qdd_preferred, out):
+    """:func:`accelerations_for_payload` at the state vector ``x`` (13 + 2n,), packed into ``out``
+    (n + 8,): ``[q̈ n, base_acc 6, largest |residual|, max(1, largest |payload_acc|)]``."""
     n = bodies.shape[0]
-    return accelerations_for_payload(bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n],
-                                     base_rotation(x[3:7]), x[0:3], x[7:13], payload_acc,
-                                     base_acc, base_wrench, mode, qdd_preferred)
+    qdd, ab, res = accelerations_for_payload(
+        bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n], base_rotation(x[3:7]), x[0:3],
+        x[7:13], payload_acc, base_acc, base_wrench, mode, qdd_preferred)
+    for i in range(n):
+        out[i] = qdd[i]
+    for k in range(6):
+        out[n + k] = ab[k]
+    out[n + 6] = np.max(np.abs(res))
+    out[n + 7] = max(1.0, np.max(np.abs(payload_acc)))
