@@ -278,6 +278,17 @@ def test_entry_points_receive_only_checked_arrays():
     for form in (f_int.tolist(), np.asfortranarray(f_int)):
         got = cd.inverse_dynamics(s, st, np.repeat(ref.qdd, 2)[::2], internal_wrenches=form)
         np.testing.assert_array_equal(got[0], inv[0])
+    # read-only inputs (other results, State fields) reach the kernels declared to only read
+    # them (Entry(inputs=...)) without a copy, and give the writeable copy's result exactly
+    writeable = ref.qdd.copy()
+    moving = st.replace(qd=rng.normal(size=s.n_joints))
+    f_e = inv.ee_wrenches
+    for call in (lambda v: cd.inverse_dynamics(s, moving, v, internal_wrenches=f_e)[0],
+                 lambda v: cd.rnea(s, moving, v, ee_wrenches=f_e),
+                 lambda v: cd.aba(s, moving, v, base_wrench=ref.base_acc, ee_wrenches=f_e),
+                 lambda v: cd.consistent_accelerations(s, moving, v[:6], qdd_preferred=v)):
+        for a, b in zip(np.atleast_2d(*call(ref.qdd)), np.atleast_2d(*call(writeable))):
+            np.testing.assert_array_equal(a, b)
     m = s.model
     args = (m.bodies, m.arms, m.system, st._buffer, tau, fb, np.zeros(0))
     outs = [np.empty(constrained.forward_layout(m.n_joints, m.n_arms)) for _ in range(3)]

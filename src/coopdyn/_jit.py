@@ -68,14 +68,28 @@ class Entry:
     converts the arguments without checking their types. Use it only where every argument is
     built or checked by the caller just before the call; anything else goes through the
     kernel itself.
+
+    ``inputs`` lists the positions of the arrays the kernel only reads. They are compiled as
+    read-only, so the caller may pass a read-only array (another result, a State field) as it
+    is instead of copying it: to compiled code the two differ only in what it may do to them.
+    Give it only for kernels no other compiled code calls with writeable arrays, or the
+    kernel is compiled twice.
     """
 
-    __slots__ = ("kernel", "call")
+    __slots__ = ("kernel", "inputs", "call")
 
-    def __init__(self, kernel):
+    def __init__(self, kernel, *, inputs: tuple[int, ...] = ()):
         self.kernel = kernel
+        self.inputs = frozenset(inputs)
         self.call = self._first
 
     def _first(self, *args):
-        self.call = self.kernel.compile(tuple(numba.typeof(a) for a in args))
+        types = tuple(self._type(i, a) for i, a in enumerate(args))
+        self.call = self.kernel.compile(types)
         return self.call(*args)
+
+    def _type(self, position: int, value):
+        t = numba.typeof(value)
+        if position in self.inputs and isinstance(t, numba.types.Array):
+            return t.copy(readonly=True)
+        return t

@@ -6,7 +6,7 @@ import numpy as np
 
 
 class Packed(tuple):
-    """A result viewing read-only output arrays of a kernel: a tuple ``(out, n, m, ...)`` underneath.
+    """A result viewing read-only kernel outputs: a tuple ``(out, n, m, ...)`` underneath.
 
     Immutable and cheap to make: ``cls((out, n, m))`` once ``out`` is read-only (a
     ``__new__`` of its own would double the cost). Subclasses name their ``_fields`` and read

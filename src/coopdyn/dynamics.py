@@ -118,12 +118,16 @@ class InverseDynamics(Packed):
         return self[0][n + 6 * m + 18:n + 12 * m + 18].reshape(m, 6)
 
 
-def _ee(system, ee_wrenches) -> np.ndarray:
+def _ee(system, ee_wrenches, *, read_only: bool = False) -> np.ndarray:
+    """EE wrenches (m, 6) checked; ``read_only`` as in :func:`~coopdyn.state.check_vector`."""
     if ee_wrenches is None:
         return _NONE6
-    f = np.array(ee_wrenches, dtype=np.float64, order="C")          # writeable for the kernels
+    f = np.asarray(ee_wrenches, dtype=np.float64)
     if f.shape != (system.n_arms, 6):
         raise ValueError(f"ee_wrenches must have shape ({system.n_arms}, 6), got {f.shape}")
+    flags = f.flags
+    if not (flags.c_contiguous and (read_only or flags.writeable)):
+        f = np.array(f, order="C")
     if not np.all(np.isfinite(f)):
         raise ValueError("ee_wrenches contains NaN or infinite values")
     return f
@@ -133,11 +137,13 @@ _ZERO6 = np.zeros(6)                     # never written: kernels take it as inp
 _NO_EXTRA = np.zeros(0)
 # the kernels, called past Numba's per-call typing: every argument is checked or built below
 _FORWARD = Entry(_fd.forward_state_into)
-_INVERSE = Entry(_id.inverse_state_into)
-_CONSISTENT = Entry(_cons.accelerations_for_payload_state_into)
+# inputs: arrays these kernels only read, so read-only results pass without a copy (not FD's:
+# the simulation loop calls its kernel with writeable arrays, and it would compile twice)
+_INVERSE = Entry(_id.inverse_state_into, inputs=(4, 5, 7, 8))
+_CONSISTENT = Entry(_cons.accelerations_for_payload_state_into, inputs=(4, 5, 6, 8))
 _CRBA = Entry(_crba.crba_state)
-_RNEA = Entry(_rnea.rnea_state)
-_ABA = Entry(_aba.aba_state)
+_RNEA = Entry(_rnea.rnea_state, inputs=(4, 5, 6))
+_ABA = Entry(_aba.aba_state, inputs=(4, 5, 6))
 
 
 def _nonfinite(what: str):
@@ -192,12 +198,13 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
     """
     check_state(system, state)
     m = system.model
-    qdd = check_vector("qdd", qdd, m.n_joints, finite=False)
+    qdd = check_vector("qdd", qdd, m.n_joints, finite=False, read_only=True)
     solve_base = base_acc is None
-    ab = _ZERO6 if solve_base else check_vector("base_acc", base_acc, 6, finite=False)
+    ab = _ZERO6 if solve_base else check_vector("base_acc", base_acc, 6, finite=False,
+                                                read_only=True)
     known = _ZERO6 if base_wrench is None or not solve_base else check_vector(
-        "base_wrench", base_wrench, 6, finite=False)
-    f_int = _NONE6 if internal_wrenches is None else _ee(system, internal_wrenches)
+        "base_wrench", base_wrench, 6, finite=False, read_only=True)
+    f_int = _ee(system, internal_wrenches, read_only=True)
     out = np.empty(m.n_joints + 12 * m.n_arms + 19)
     _INVERSE.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab, solve_base, known, f_int, out)
     if out.item(-1) == _fd.STATUS_NONFINITE:
@@ -312,16 +319,17 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     if not system.has_payload:
         raise ValueError("consistent_accelerations needs a payload")
     m = system.model
-    a_o = check_vector("payload_acc", payload_acc, 6)
+    a_o = check_vector("payload_acc", payload_acc, 6, read_only=True)
     if m.fixed_base:
-        mode, ab = _cons.FIXED, np.zeros(6)
+        mode, ab = _cons.FIXED, _ZERO6
     elif base_acc is None:
-        mode, ab = _cons.FREE_FLOATING, np.zeros(6)
+        mode, ab = _cons.FREE_FLOATING, _ZERO6
     else:
-        mode, ab = _cons.FREE_FLYING, check_vector("base_acc", base_acc, 6)
+        mode, ab = _cons.FREE_FLYING, check_vector("base_acc", base_acc, 6, read_only=True)
     pref = np.zeros(m.n_joints) if qdd_preferred is None else check_vector(
-        "qdd_preferred", qdd_preferred, m.n_joints)
-    known = np.zeros(6) if base_wrench is None else check_vector("base_wrench", base_wrench, 6)
+        "qdd_preferred", qdd_preferred, m.n_joints, read_only=True)
+    known = _ZERO6 if base_wrench is None else check_vector("base_wrench", base_wrench, 6,
+                                                            read_only=True)
     n = m.n_joints
     out = np.empty(n + 8)
     _CONSISTENT.call(m.bodies, m.arms, m.system, state._buffer, a_o, ab, known, mode, pref, out)
@@ -353,11 +361,11 @@ def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np
     """
     check_state(system, state)
     m = system.model
-    qdd = check_vector("qdd", qdd, m.n_joints, finite=False)
+    qdd = check_vector("qdd", qdd, m.n_joints, finite=False, read_only=True)
     ab = _ZERO6 if base_acc is None or m.fixed_base else check_vector("base_acc", base_acc, 6,
-                                                                     finite=False)
+                                                                     finite=False, read_only=True)
     fb, tau, finite = _RNEA.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab,
-                                 _ee(system, ee_wrenches))
+                                 _ee(system, ee_wrenches, read_only=True))
     if not finite:
         raise _nonfinite("rnea")
     return fb, tau
@@ -378,11 +386,11 @@ def aba(system, state: State, tau, base_wrench=None, ee_wrenches=None) -> tuple[
     """
     check_state(system, state)
     m = system.model
-    tau = check_vector("tau", tau, m.n_joints, finite=False)
+    tau = check_vector("tau", tau, m.n_joints, finite=False, read_only=True)
     fb = _ZERO6 if base_wrench is None else check_vector("base_wrench", base_wrench, 6,
-                                                         finite=False)
+                                                         finite=False, read_only=True)
     ab, qdd, finite = _ABA.call(m.bodies, m.arms, m.system, state._buffer, tau, fb,
-                                _ee(system, ee_wrenches))
+                                _ee(system, ee_wrenches, read_only=True))
     if not finite:
         raise _nonfinite("aba")
     return ab, qdd

@@ -137,17 +137,20 @@ def check_state(system, state: State) -> None:
 _F64 = np.dtype(np.float64)
 
 
-def check_vector(name: str, value, size: int, *, finite: bool = True) -> np.ndarray:
+def check_vector(name: str, value, size: int, *, finite: bool = True,
+                 read_only: bool = False) -> np.ndarray:
     """Boundary check of an input vector: float64, shape (size,), finite.
 
     ``finite=False`` leaves the NaN check to a kernel that reports it (the fast paths).
+    ``read_only=True``: the kernel takes it as a read-only input (``Entry(inputs=...)``), so a
+    read-only array passes without a copy; otherwise kernels take writeable C arrays.
     """
     a = value if type(value) is np.ndarray and value.dtype is _F64 else \
         np.ascontiguousarray(value, dtype=np.float64)
     if a.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got {a.shape}")
     flags = a.flags
-    if not (flags.c_contiguous and flags.writeable):       # kernels take writeable C arrays
+    if not (flags.c_contiguous and (read_only or flags.writeable)):
         a = np.array(a, dtype=np.float64, order="C")
     if finite and not all_finite(a):
         raise ValueError(f"{name} contains NaN or infinite values")
