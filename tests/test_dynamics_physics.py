@@ -299,3 +299,25 @@ def test_entry_points_receive_only_checked_arrays():
     np.testing.assert_array_equal(outs[0], outs[1])
     np.testing.assert_array_equal(outs[1], outs[2])
     np.testing.assert_array_equal(outs[2], ref[0])
+
+
+def test_base_rows_from_composites_equal_crba():
+    """``consistent_accelerations`` takes the base rows of ``H`` from the composite inertias in
+    ``C`` (``H_bb = Xᵀ I^c_0 X``, ``H_bq = Xᵀ I^c_i S_i``); they are CRBA's base rows."""
+    from coopdyn.algorithms.cframe import c_frame_into
+    from coopdyn.algorithms.consistent import base_inertia_rows_into
+    from coopdyn.algorithms.kinematics import world_frames
+
+    rng = np.random.default_rng(21)
+    case = make_case(rng, random_description(rng, [7, 4, 5], base="light"))
+    s, st = case.system, case.state
+    m, n = s.model, s.n_joints
+    Rb, pb = np.ascontiguousarray(st.base_rotation), st.arrays[0]
+    Rw, pw, _, _ = world_frames(m.bodies, m.arms, st.arrays[3], Rb, pb)
+    S, mass, h, Ib = np.empty((n, 6)), np.empty(n + 1), np.empty((n + 1, 3)), np.empty((n + 1, 3, 3))
+    c_frame_into(m.bodies, m.system, Rb, pb, Rw, pw, S, mass, h, Ib)
+    Hbb, Hbq = np.empty((6, 6)), np.empty((6, n))
+    base_inertia_rows_into(m.bodies, Rb, S, mass, h, Ib, Hbb, Hbq)
+    H = cd.mass_matrix(s, st)
+    assert_rel(Hbb, H[:6, :6], rtol=1e-12, what="H_bb")
+    assert_rel(Hbq, H[:6, 6:], rtol=1e-12, what="H_bq")

@@ -20,14 +20,14 @@ from coopdyn.algorithms.cframe import (
 )
 from coopdyn.algorithms.closure import stacked_jacobian
 from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms
-from coopdyn.algorithms.crba import crba
 from coopdyn.algorithms.dense import (
     cholesky_solve, cholesky_solve_columns, matmul, matvec, matvec_t, psd_pinv_solve,
 )
-from coopdyn.algorithms.inverse import payload_wrench
-from coopdyn.algorithms.kinematics import base_rotation, base_twist_map_into, forward_kinematics
+from coopdyn.algorithms.inverse import accumulate_composites, payload_wrench
+from coopdyn.algorithms.kinematics import base_rotation, base_twist_map_into, world_frames
 from coopdyn.algorithms.payload import grasp_map_into
 from coopdyn.algorithms.rnea import accelerations_into, rnea_sweep, shifted_base_acceleration
+from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_matrix_into
 
 FIXED = 0
 FREE_FLYING = 1
@@ -53,6 +53,35 @@ def base_bias(bodies, arms, system, Rb, pb, S, mass, h, Ib, v0, v, a_bias, ee_p)
 
 
 @jit
+def base_inertia_rows_into(bodies, Rb, S, mass, h, Ib, Hbb, Hbq):
+    """The base rows of the tree's joint-space inertia, base frame: ``H_bb`` (6, 6), ``H_bq`` (6, n).
+
+    From the composite inertias in ``C`` (RBDA §6.2): ``H_bb = Xᵀ I^c_0 X`` and
+    ``H_bq[:, i] = Xᵀ I^c_i S_i`` with ``X = diag(R_b, R_b)``. The inertias ``(mass, h, Ib)``
+    are turned into the composites in place.
+    """
+    n = bodies.shape[0]
+    accumulate_composites(bodies, mass, h, Ib)
+    hb = np.empty(3)
+    Ibb = np.empty((3, 3))
+    for a in range(3):             # the whole tree's inertia in base axes: (m, Rᵀ h, Rᵀ Ī R)
+        hb[a] = Rb[0, a] * h[n, 0] + Rb[1, a] * h[n, 1] + Rb[2, a] * h[n, 2]
+        for b in range(3):
+            t = 0.0
+            for k in range(3):
+                t += Rb[k, a] * (Ib[n, k, 0] * Rb[0, b] + Ib[n, k, 1] * Rb[1, b]
+                                 + Ib[n, k, 2] * Rb[2, b])
+            Ibb[a, b] = t
+    rigid_inertia_matrix_into(mass[n], hb, Ibb, Hbb)
+    F = np.empty(6)
+    for i in range(n):
+        rigid_inertia_apply_into(mass[i], h[i], Ib[i], S[i], F)     # I^c_i S_i, in C
+        for k in range(3):
+            Hbq[k, i] = Rb[0, k] * F[0] + Rb[1, k] * F[1] + Rb[2, k] * F[2]
+            Hbq[3 + k, i] = Rb[0, k] * F[3] + Rb[1, k] * F[4] + Rb[2, k] * F[5]
+
+
+@jit
 def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_acc, base_acc,
                               base_wrench, mode, qdd_preferred):
     """``(qdd (n,), base_acc (6,), residual (6m,))`` realising ``payload_acc`` ``[ω̇; a_com]`` (world).
@@ -62,7 +91,7 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     """
     n = bodies.shape[0]
     m = arms.shape[0]
-    E, r, Rw, pw, ee_R, ee_p = forward_kinematics(bodies, arms, q, Rb, pb)
+    Rw, pw, ee_R, ee_p = world_frames(bodies, arms, q, Rb, pb)
     S = np.empty((n, 6))
     mass = np.empty(n + 1)
     h = np.empty((n + 1, 3))
@@ -97,13 +126,12 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
             ab[k] = base_acc[k]
         rhs -= matvec(Jb, ab)
     elif mode == FREE_FLOATING:
-        H = crba(bodies, system, E, r)
         Cb = base_bias(bodies, arms, system, Rb, pb, S, mass, h, Ib, v0, v, a_bias, ee_p)
         B = np.empty((6, 6))
         base_twist_map_into(Rb, pb, p_o, B)
         c0 = Cb + matvec_t(B, payload_wrench(system, I_o, payload_acc, b_o)) - base_wrench
-        Hbb = np.ascontiguousarray(H[:6, :6])
-        Hbq = np.ascontiguousarray(H[:6, 6:])
+        Hbb = np.empty((6, 6))
+        base_inertia_rows_into(bodies, Rb, S, mass, h, Ib, Hbb, Hbq)   # after base_bias
         Hbb_Hbq, ok = cholesky_solve_columns(Hbb, Hbq)
         Hbb_c0, ok = cholesky_solve(Hbb, c0)
         Jq = Jq - matmul(Jb, Hbb_Hbq)            # a_b = −H_bb⁻¹ (c0 + H_bq q̈)
