@@ -51,9 +51,10 @@ def sample_into(times, poses, log, axis, step, t, pose, twist, acc):
     if held:
         return
     E = so3_exp(s * log[k])
-    for i in range(3):
+    for i in range(3):                                 # R_k exp(s û_k)
+        r0, r1, r2 = poses[k, i, 0], poses[k, i, 1], poses[k, i, 2]
         for j in range(3):
-            pose[i, j] = poses[k, i, 0] * E[0, j] + poses[k, i, 1] * E[1, j] + poses[k, i, 2] * E[2, j]
+            pose[i, j] = r0 * E[0, j] + r1 * E[1, j] + r2 * E[2, j]
         pose[i, 3] += s * step[k, i]
         twist[i], twist[3 + i] = axis[k, i] * rate, step[k, i] * rate
         acc[i], acc[3 + i] = axis[k, i] * rate2, step[k, i] * rate2
