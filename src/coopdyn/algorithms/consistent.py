@@ -15,8 +15,8 @@ import numpy as np
 
 from coopdyn._jit import jit
 from coopdyn.algorithms.cframe import (
-    base_motion_to_c, c_frame_into, c_to_base, c_velocities_into, ee_accelerations_c_into,
-    ee_twists_c_into,
+    base_motion_to_c, c_frame_into, c_to_base, c_to_base_into, c_velocities_into,
+    ee_accelerations_c_into, ee_twists_c_into,
 )
 from coopdyn.algorithms.closure import stacked_jacobian
 from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms
@@ -28,6 +28,7 @@ from coopdyn.algorithms.kinematics import base_rotation, base_twist_map_into, wo
 from coopdyn.algorithms.payload import grasp_map_into
 from coopdyn.algorithms.rnea import accelerations_into, rnea_sweep, shifted_base_acceleration
 from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_matrix_into
+from coopdyn.spatial.linalg3 import matTvec3_into
 
 FIXED = 0
 FREE_FLYING = 1
@@ -64,8 +65,8 @@ def base_inertia_rows_into(bodies, Rb, S, mass, h, Ib, Hbb, Hbq):
     accumulate_composites(bodies, mass, h, Ib)
     hb = np.empty(3)
     Ibb = np.empty((3, 3))
-    for a in range(3):             # the whole tree's inertia in base axes: (m, Rᵀ h, Rᵀ Ī R)
-        hb[a] = Rb[0, a] * h[n, 0] + Rb[1, a] * h[n, 1] + Rb[2, a] * h[n, 2]
+    matTvec3_into(Rb, h[n], hb)    # the whole tree's inertia in base axes: (m, Rᵀ h, Rᵀ Ī R)
+    for a in range(3):
         for b in range(3):
             t = 0.0
             for k in range(3):
@@ -74,11 +75,12 @@ def base_inertia_rows_into(bodies, Rb, S, mass, h, Ib, Hbb, Hbq):
             Ibb[a, b] = t
     rigid_inertia_matrix_into(mass[n], hb, Ibb, Hbb)
     F = np.empty(6)
+    G = np.empty(6)
     for i in range(n):
         rigid_inertia_apply_into(mass[i], h[i], Ib[i], S[i], F)     # I^c_i S_i, in C
-        for k in range(3):
-            Hbq[k, i] = Rb[0, k] * F[0] + Rb[1, k] * F[1] + Rb[2, k] * F[2]
-            Hbq[3 + k, i] = Rb[0, k] * F[3] + Rb[1, k] * F[4] + Rb[2, k] * F[5]
+        c_to_base_into(Rb, F, G)
+        for k in range(6):
+            Hbq[k, i] = G[k]
 
 
 @jit
