@@ -28,7 +28,7 @@ from coopdyn.algorithms import inverse as _id
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import rnea as _rnea
 from coopdyn.algorithms.payload import grasp_map_into
-from coopdyn.state import State, check_state, check_vector
+from coopdyn.state import UNIT_QUATERNION_TOLERANCE, State, check_state, check_vector
 
 _NONE6 = np.zeros((0, 6))
 
@@ -37,8 +37,9 @@ class ForwardDynamics(Packed):
     """Result of :func:`forward_dynamics` (immutable; arrays are read-only views).
 
     qdd : (n,) joint accelerations, rad/s² or m/s².
-    base_acc : (6,) time derivative of the base twist ``[ω̇; v̇]``, base frame (zeros if fixed).
-    payload_acc : (6,) ``[ω̇; a_com]``, world frame (zeros without a payload).
+    base_acc : (6,) time derivative of the base twist ``[ω̇; v̇]``, base frame, rad/s² and
+        m/s² (zeros if fixed).
+    payload_acc : (6,) ``[ω̇; a_com]``, world frame, rad/s² and m/s² (zeros without a payload).
     ee_wrenches : (m, 6) ``[n; f]`` by each EE on the payload, world frame, about the EE
         origin, N·m and N (zeros without a payload).
     regular : False when the grasps over-constrain the arms; ``ee_wrenches`` is then the
@@ -75,11 +76,13 @@ class InverseDynamics(Packed):
     """Result of :func:`inverse_dynamics` (immutable; arrays are read-only views).
 
     tau : (n,) joint torques (N·m) or forces (N).
-    ee_wrenches : (m, 6) ``[n; f]`` by each EE on the payload, world, about the EE origin.
-    base_acc : (6,) base-twist derivative, base frame: solved (free-floating) or as given.
-    base_wrench : (6,) ``[n; f]`` on the base at its origin, base frame: solved
+    ee_wrenches : (m, 6) ``[n; f]`` by each EE on the payload, world, about the EE origin,
+        N·m and N.
+    base_acc : (6,) base-twist derivative, base frame, rad/s² and m/s²: solved
+        (free-floating) or as given.
+    base_wrench : (6,) ``[n; f]`` on the base at its origin, base frame, N·m and N: solved
         (free-flying), ≈ 0 (free-floating), the mount's reaction (fixed).
-    payload_acc : (6,) ``[ω̇; a_com]``, world.
+    payload_acc : (6,) ``[ω̇; a_com]``, world, rad/s² and m/s².
     closure_residual : (m, 6) acceleration-level closure error of each arm, world
         ``[rad/s²; m/s²]``; non-zero when ``qdd`` does not respect the closed chain.
     """
@@ -118,19 +121,31 @@ class InverseDynamics(Packed):
         return self[0][n + 6 * m + 18:n + 12 * m + 18].reshape(m, 6)
 
 
-def _ee(system, ee_wrenches, *, read_only: bool = False) -> np.ndarray:
-    """EE wrenches (m, 6) checked; ``read_only`` as in :func:`~coopdyn.state.check_vector`."""
-    if ee_wrenches is None:
+def _ee(system, value, *, name: str = "ee_wrenches", read_only: bool = False) -> np.ndarray:
+    """Per-EE wrenches (m, 6) checked, as argument ``name``; ``read_only`` as in
+    :func:`~coopdyn.state.check_vector`."""
+    if value is None:
         return _NONE6
-    f = np.asarray(ee_wrenches, dtype=np.float64)
+    f = np.asarray(value, dtype=np.float64)
     if f.shape != (system.n_arms, 6):
-        raise ValueError(f"ee_wrenches must have shape ({system.n_arms}, 6), got {f.shape}")
+        raise ValueError(f"{name} must have shape ({system.n_arms}, 6), got {f.shape}")
     flags = f.flags
     if not (flags.c_contiguous and (read_only or flags.writeable)):
         f = np.array(f, order="C")
     if not np.all(np.isfinite(f)):
-        raise ValueError("ee_wrenches contains NaN or infinite values")
+        raise ValueError(f"{name} contains NaN or infinite values")
     return f
+
+
+def check_baumgarte(gains) -> tuple[float, float]:
+    """Boundary check of Baumgarte gains ``(k_p, k_d)``: two finite numbers ≥ 0 (1/s², 1/s)."""
+    try:
+        kp, kd = (float(g) for g in gains)
+    except (TypeError, ValueError):
+        raise ValueError(f"baumgarte must be a pair (k_p, k_d) of numbers, got {gains!r}") from None
+    if not (np.isfinite(kp) and np.isfinite(kd) and kp >= 0.0 and kd >= 0.0):
+        raise ValueError(f"baumgarte gains must be finite and ≥ 0, got ({kp:g}, {kd:g})")
+    return kp, kd
 
 
 _ZERO6 = np.zeros(6)                     # never written: kernels take it as input only
@@ -146,16 +161,21 @@ _RNEA = Entry(_rnea.rnea_state, inputs=(4, 5, 6))
 _ABA = Entry(_aba.aba_state, inputs=(4, 5, 6))
 
 
-def _nonfinite(what: str):
-    return ValueError(f"{what}: an input contains NaN or infinite values")
+def _nonfinite(what: str, **inputs):
+    """The error for a kernel's ``STATUS_NONFINITE``, naming the first non-finite of ``inputs``
+    (only ever built on that path: the hot path pays nothing for the name)."""
+    bad = next((k for k, a in inputs.items() if not np.all(np.isfinite(a))), None)
+    return ValueError(f"{what}: " + ("an input contains" if bad is None else f"{bad} contains")
+                      + " NaN or infinite values")
 
 
 def forward_dynamics(system, state: State, tau, base_wrench=None, *,
                      baumgarte: tuple[float, float] | None = None) -> ForwardDynamics:
     """Closed-chain forward dynamics (Eq. 19–22): accelerations and end-effector wrenches.
 
-    tau : (n,) joint torques/forces. base_wrench : (6,) thruster wrench ``[n; f]`` on the
-    base, base frame (None or zero: free-floating; ignored for a fixed base).
+    tau : (n,) joint torques (N·m) or forces (N). base_wrench : (6,) thruster wrench
+    ``[n; f]`` on the base at its origin, base frame, N·m and N (None or zero:
+    free-floating; ignored for a fixed base).
     baumgarte : optional ``(k_p, k_d)`` (1/s², 1/s) closure stabilisation; default none.
     ``state`` should be closed (:func:`coopdyn.close_chain`) with consistent rates
     (:func:`coopdyn.project_velocity`).
@@ -167,14 +187,14 @@ def forward_dynamics(system, state: State, tau, base_wrench=None, *,
     extra = _NO_EXTRA
     if baumgarte is not None and m.has_payload:
         from coopdyn.algorithms.baumgarte import baumgarte_rhs  # compiled only when asked for
-        extra = baumgarte_rhs(m.bodies, m.arms, m.system, state._buffer, float(baumgarte[0]),
-                              float(baumgarte[1]))
+        extra = baumgarte_rhs(m.bodies, m.arms, m.system, state._buffer,
+                              *check_baumgarte(baumgarte))
     n_arms = m.n_arms
     out = np.empty(m.n_joints + 12 + 6 * n_arms + 1)
     _FORWARD.call(m.bodies, m.arms, m.system, state._buffer, tau, fb, extra, out)
     status = out.item(-1)                # a Python float: compared faster than a NumPy scalar
     if status == _fd.STATUS_NONFINITE:
-        raise _nonfinite("forward_dynamics")
+        raise _nonfinite("forward_dynamics", tau=tau, base_wrench=fb)
     if status == _fd.STATUS_SINGULAR_MASS:
         raise np.linalg.LinAlgError("forward_dynamics: the joint-space inertia is not positive definite")
     out.setflags(False)                  # read-only; positional is twice as fast as write=False
@@ -185,30 +205,37 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
                      base_wrench=None) -> InverseDynamics:
     """Closed-chain inverse dynamics with load distribution (Eq. 8–18).
 
-    qdd : (n,) closure-consistent joint accelerations (see :func:`consistent_accelerations`).
-    base_acc : (6,) base-twist derivative, base frame. None: free-floating (base wrench
-        zero, base acceleration solved); given: free-flying (base wrench solved). Ignored
-        for a fixed base.
+    qdd : (n,) closure-consistent joint accelerations, rad/s² or m/s² (see
+        :func:`consistent_accelerations`).
+    base_acc : (6,) base-twist derivative, base frame, rad/s² and m/s². None: free-floating
+        (base wrench zero, base acceleration solved); given: free-flying (base wrench
+        solved). Ignored for a fixed base.
     internal_wrenches : (m, 6) the squeeze the arms should exert (world, about each EE
-        origin); its null-space part (``Wᵀ f = 0``) is added to the least-norm distribution
+        origin, N·m and N); its null-space part (``Wᵀ f = 0``) is added to the least-norm distribution
         of the payload wrench (:mod:`coopdyn.algorithms.distribution`). It changes ``tau``
         and ``ee_wrenches``, never the motion.
-    base_wrench : (6,) a known thruster wrench (base frame) when ``base_acc`` is None: the
-        base acceleration is then solved under it (default zero, free-floating).
+    base_wrench : (6,) a known thruster wrench (base frame, N·m and N) when ``base_acc`` is
+        None: the base acceleration is then solved under it (default zero, free-floating).
     """
     check_state(system, state)
     m = system.model
     qdd = check_vector("qdd", qdd, m.n_joints, finite=False, read_only=True)
     solve_base = base_acc is None
+    if not solve_base and base_wrench is not None:
+        raise ValueError("inverse_dynamics: give base_acc (the base wrench is then solved) or "
+                         "base_wrench (the base acceleration is then solved), not both")
+    if internal_wrenches is not None and not m.has_payload:
+        raise ValueError(f"inverse_dynamics: internal_wrenches need a payload, and "
+                         f"{system.name!r} has none")
     ab = _ZERO6 if solve_base else check_vector("base_acc", base_acc, 6, finite=False,
                                                 read_only=True)
-    known = _ZERO6 if base_wrench is None or not solve_base else check_vector(
+    known = _ZERO6 if base_wrench is None else check_vector(
         "base_wrench", base_wrench, 6, finite=False, read_only=True)
-    f_int = _ee(system, internal_wrenches, read_only=True)
+    f_int = _ee(system, internal_wrenches, name="internal_wrenches", read_only=True)
     out = np.empty(m.n_joints + 12 * m.n_arms + 19)
     _INVERSE.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab, solve_base, known, f_int, out)
     if out.item(-1) == _fd.STATUS_NONFINITE:
-        raise _nonfinite("inverse_dynamics")
+        raise _nonfinite("inverse_dynamics", qdd=qdd, base_acc=ab, base_wrench=known)
     out.setflags(False)
     return InverseDynamics((out, m.n_joints, m.n_arms))
 
@@ -258,13 +285,24 @@ def _batch(name: str, value, rows: int, width: int) -> np.ndarray:
 
 
 def state_vectors(base_position, base_quaternion, base_twist, q, qd) -> np.ndarray:
-    """Pack ``N`` states into the (N, 13 + 2n) vectors the kernels take (quaternions normalised)."""
+    """Pack ``N`` states into the (N, 13 + 2n) vectors the kernels take.
+
+    Each quaternion must have unit norm to :class:`~coopdyn.State`'s tolerance; it is then
+    normalised exactly.
+    """
     q = np.atleast_2d(np.asarray(q, dtype=np.float64))
+    if q.ndim != 2:
+        raise ValueError(f"q must have shape (N, n), got {q.shape}")
     N, n = q.shape
     X = np.empty((N, 13 + 2 * n))
     X[:, 0:3] = _batch("base_position", base_position, N, 3)
     quat = _batch("base_quaternion", base_quaternion, N, 4)
-    X[:, 3:7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    norm = np.linalg.norm(quat, axis=1, keepdims=True)
+    off = np.flatnonzero(~(np.abs(norm[:, 0] - 1.0) <= UNIT_QUATERNION_TOLERANCE))
+    if off.size:
+        raise ValueError(f"base_quaternion must have unit norm: row {off[0]} has norm "
+                         f"{norm[off[0], 0]:.9g}")
+    X[:, 3:7] = quat / norm
     X[:, 7:13] = _batch("base_twist", base_twist, N, 6)
     X[:, 13:13 + n] = q
     X[:, 13 + n:] = _batch("qd", qd, N, n)
@@ -307,12 +345,14 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
                              qdd_preferred=None, base_wrench=None) -> tuple[np.ndarray, np.ndarray]:
     """Joint and base accelerations that give the payload the acceleration ``payload_acc``.
 
-    payload_acc : (6,) ``[ω̇; a_com]``, world. base_acc : (6,) for a free-flying base
-    (body-frame twist derivative); None: free-floating (the base reacts, zero base wrench).
-    qdd_preferred : (n,) for redundant arms, the solution nearest to it (default zeros).
-    base_wrench : (6,) a known thruster wrench (base frame) under which the base reacts when
-        ``base_acc`` is None (default zero).
-    Returns ``(qdd (n,), base_acc (6,))``. Raises ValueError if the arms cannot follow
+    payload_acc : (6,) ``[ω̇; a_com]``, world, rad/s² and m/s². base_acc : (6,) for a
+    free-flying base (body-frame twist derivative, rad/s² and m/s²); None: free-floating
+    (the base reacts, zero base wrench).
+    qdd_preferred : (n,) for redundant arms, the solution nearest to it, rad/s² or m/s²
+        (default zeros).
+    base_wrench : (6,) a known thruster wrench (base frame, N·m and N) under which the base
+        reacts when ``base_acc`` is None (default zero).
+    Returns ``(qdd (n,) rad/s² or m/s², base_acc (6,) base frame, rad/s² and m/s²)``. Raises ValueError if the arms cannot follow
     (least-squares residual above 1e-8 of the demand).
     """
     check_state(system, state)
@@ -345,6 +385,9 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
 def mass_matrix(system, state: State) -> np.ndarray:
     """Joint-space inertia ``H`` (nv, nv) of the tree (CRBA), order ``[V_b; q̇]`` (``q̇`` if fixed).
 
+    Units follow the coordinates: kg, kg·m and kg·m² for the base rows (body frame), kg·m²
+    (revolute) or kg (prismatic) for the joints.
+
     The payload is not included (it is a separate body closed by the grasps).
     """
     check_state(system, state)
@@ -355,9 +398,10 @@ def mass_matrix(system, state: State) -> np.ndarray:
 def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np.ndarray, np.ndarray]:
     """Inverse dynamics of the open tree (RNEA): ``[f_b; τ] = H ν̇ + C + Jᵀ f_e``.
 
-    qdd : (n,). base_acc : (6,) base-twist derivative (default zeros; ignored if fixed).
-    ee_wrenches : (m, 6) by each EE on its environment, world, about the EE origin.
-    Returns ``(base_wrench (6,) base frame, tau (n,))``.
+    qdd : (n,) rad/s² or m/s². base_acc : (6,) base-twist derivative, base frame, rad/s² and
+    m/s² (default zeros; ignored if fixed).
+    ee_wrenches : (m, 6) by each EE on its environment, world, about the EE origin, N·m and N.
+    Returns ``(base_wrench (6,) base frame, N·m and N; tau (n,) N·m or N)``.
     """
     check_state(system, state)
     m = system.model
@@ -367,12 +411,15 @@ def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np
     fb, tau, finite = _RNEA.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab,
                                  _ee(system, ee_wrenches, read_only=True))
     if not finite:
-        raise _nonfinite("rnea")
+        raise _nonfinite("rnea", qdd=qdd, base_acc=ab)
     return fb, tau
 
 
 def nonlinear_effects(system, state: State) -> np.ndarray:
-    """Bias forces ``C`` (nv,) of the tree: velocity products and gravity, order ``[base; joints]``."""
+    """Bias forces ``C`` (nv,) of the tree: velocity products and gravity, order ``[base; joints]``.
+
+    The base part is a wrench at the base origin, base frame (N·m, N); the joints' N·m or N.
+    """
     fb, tau = rnea(system, state, np.zeros(system.n_joints))
     return tau if system.fixed_base else np.concatenate([fb, tau])
 
@@ -380,9 +427,10 @@ def nonlinear_effects(system, state: State) -> np.ndarray:
 def aba(system, state: State, tau, base_wrench=None, ee_wrenches=None) -> tuple[np.ndarray, np.ndarray]:
     """Forward dynamics of the open tree (ABA), O(n).
 
-    tau : (n,). base_wrench : (6,) base frame (default zero; ignored if fixed).
-    ee_wrenches : (m, 6) by each EE on its environment, world, about the EE origin.
-    Returns ``(base_acc (6,), qdd (n,))``.
+    tau : (n,) N·m or N. base_wrench : (6,) at the base origin, base frame, N·m and N
+    (default zero; ignored if fixed).
+    ee_wrenches : (m, 6) by each EE on its environment, world, about the EE origin, N·m and N.
+    Returns ``(base_acc (6,) base frame, rad/s² and m/s²; qdd (n,) rad/s² or m/s²)``.
     """
     check_state(system, state)
     m = system.model
@@ -392,42 +440,50 @@ def aba(system, state: State, tau, base_wrench=None, ee_wrenches=None) -> tuple[
     ab, qdd, finite = _ABA.call(m.bodies, m.arms, m.system, state._buffer, tau, fb,
                                 _ee(system, ee_wrenches, read_only=True))
     if not finite:
-        raise _nonfinite("aba")
+        raise _nonfinite("aba", tau=tau, base_wrench=fb)
     return ab, qdd
 
 
 # -- grasps and load distribution ----------------------------------------------------------
 
-def _offsets(system, state):
+def _offsets(system, state, what: str):
     check_state(system, state)
     if not system.has_payload:
-        raise ValueError("this needs a payload")
+        raise ValueError(f"{what} needs a payload, and {system.name!r} has none")
     m = system.model
     return _obs.grasp_offsets_state(m.bodies, m.arms, state._buffer)
 
 
 def grasp_map(system, state: State) -> np.ndarray:
-    """Grasp map ``W`` (6m, 6) of Eq. 16, world frame: EE twists ``= W v_o``, ``f_o = Wᵀ f_e``."""
+    """Grasp map ``W`` (6m, 6) of Eq. 16, world frame: EE twists ``= W v_o``, ``f_o = Wᵀ f_e``.
+
+    Blocks ``[[1, 0], [−r̃_j, 1]]``: dimensionless, and m in ``r̃_j`` (grasp offsets from the
+    payload COM)."""
     W = np.empty((6 * system.n_arms, 6))
-    grasp_map_into(_offsets(system, state), W)
+    grasp_map_into(_offsets(system, state, "grasp_map"), W)
     return W
 
 
 def load_distribution(system, state: State, payload_wrench, internal_wrenches=None) -> np.ndarray:
-    """Share the wrench ``f_o`` (6,) the payload needs (world, at its COM) among the grasps.
+    """Share the wrench ``f_o`` (6,) the payload needs (world, at its COM, N·m and N) among the grasps.
 
-    Returns ``ee_wrenches`` (m, 6): the least-norm solution of ``Wᵀ f_e = f_o`` in the metric
-    of :mod:`coopdyn.algorithms.distribution`, plus the null-space part of ``internal_wrenches``.
+    internal_wrenches : (m, 6) optional squeeze, world, about each EE origin, N·m and N.
+    Returns ``ee_wrenches`` (m, 6), world, about each EE origin, N·m and N: the least-norm
+    solution of ``Wᵀ f_e = f_o`` in the metric of :mod:`coopdyn.algorithms.distribution`,
+    plus the null-space part of ``internal_wrenches``.
     """
-    offsets = _offsets(system, state)
+    offsets = _offsets(system, state, "load_distribution")
     return _dist.distribute(offsets, _grasp_length_sq(system),
                             check_vector("payload_wrench", payload_wrench, 6),
-                            _ee(system, internal_wrenches))
+                            _ee(system, internal_wrenches, name="internal_wrenches"))
 
 
 def internal_wrenches(system, state: State, ee_wrenches) -> np.ndarray:
-    """The internal (squeeze) part (m, 6) of ``ee_wrenches``: its component with ``Wᵀ f = 0``."""
-    return _dist.internal_part(_offsets(system, state), _grasp_length_sq(system),
+    """The internal (squeeze) part (m, 6) of ``ee_wrenches``: its component with ``Wᵀ f = 0``.
+
+    ee_wrenches : (m, 6) by each EE on the payload, world, about the EE origin, N·m and N;
+    the result in the same frame and units."""
+    return _dist.internal_part(_offsets(system, state, "internal_wrenches"), _grasp_length_sq(system),
                                _ee(system, ee_wrenches))
 
 

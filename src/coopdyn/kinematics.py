@@ -8,6 +8,7 @@ momentum is ``[L about the world origin; p]`` in the world frame.
 
 from __future__ import annotations
 
+import numbers
 from collections import namedtuple
 
 import numpy as np
@@ -18,7 +19,7 @@ from coopdyn.algorithms import closure as _closure
 from coopdyn.algorithms import momentum as _mom
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import payload as _pay
-from coopdyn.state import State, check_state
+from coopdyn.state import State, check_state, check_vector
 
 _NO_XI = np.zeros((0, 6))
 # the hot kernels, called past Numba's per-call typing: every argument is checked or built here
@@ -99,7 +100,10 @@ class Kinematics(Packed):
 
 
 def forward_kinematics(system, state: State) -> Kinematics:
-    """Poses of the base, every link, every end-effector and the payload (Eq. 1)."""
+    """Poses of the base, every link, every end-effector and the payload (Eq. 1).
+
+    Returns :class:`Kinematics`: (4, 4) homogeneous world-frame poses, positions in m.
+    """
     check_state(system, state)
     m = system.model
     n, n_arms = m.n_joints, m.n_arms
@@ -112,10 +116,12 @@ def forward_kinematics(system, state: State) -> Kinematics:
 
 
 def link_velocities(system, state: State, *, prescribed_motion=None) -> np.ndarray:
-    """Spatial velocity of every link (Eq. 1–2): (n, 6) ``[ω; v_o]`` in link-frame coordinates.
+    """Spatial velocity of every link (Eq. 1–2): (n, 6) ``[ω; v_o]``, rad/s and m/s, in
+    link-frame coordinates (``v_o`` the velocity of the link-frame origin).
 
     prescribed_motion : (n, 6), optional. The paper's ``ξ``: joint motion not described by
-        ``Φ q̇`` (a prescribed or rheonomic joint), body-frame ``[ω; v]`` of joint k.
+        ``Φ q̇`` (a prescribed or rheonomic joint): row k, ``[ω; v]`` added to joint k's
+        ``Φ_k q̇_k``, in link k's frame, rad/s and m/s.
     """
     f = _frames(system, state)
     return _LINK_VELOCITIES.call(system.model.bodies, state._buffer,
@@ -138,7 +144,8 @@ def ee_jacobians(system, state: State) -> tuple[np.ndarray, np.ndarray]:
     """End-effector Jacobians (Eq. 3–4), world frame, at each EE origin.
 
     Returns ``(Jb, Jq)``: Jb (6m, 6) for the base twist (body frame) and Jq (6m, n) for
-    ``q̇``, so that ``ee_twists(...).ravel() == Jb @ base_twist + Jq @ qd``.
+    ``q̇``, so that ``ee_twists(...).ravel() == Jb @ base_twist + Jq @ qd``. Rows
+    ``[ω; v]``; entries dimensionless or in m (a moment arm: ``v`` per rad/s).
     """
     check_state(system, state)
     m = system.model
@@ -151,7 +158,7 @@ def _require_payload(system, what: str) -> None:
 
 
 def payload_twist(system, state: State, *, prescribed_motion=None) -> np.ndarray:
-    """Payload twist (6,) ``[ω; v_com]``, world frame, from arm 0's end-effector."""
+    """Payload twist (6,) ``[ω; v_com]``, world frame, rad/s and m/s, from arm 0's end-effector."""
     _require_payload(system, "payload_twist")
     return _momentum_terms(system, state, prescribed_motion)[7:]
 
@@ -165,8 +172,8 @@ def _momentum_matrix(system, f: _Frames):
 def momentum_matrix(system, state: State) -> tuple[np.ndarray, np.ndarray]:
     """Momentum matrices (Eq. 5): ``momentum == A_b @ base_twist + A_q @ qd``.
 
-    Returns ``(A_b (6, 6), A_q (6, n))``, world frame about the world origin; the payload
-    moves with arm 0's end-effector.
+    Returns ``(A_b (6, 6), A_q (6, n))``, world frame about the world origin, in momentum
+    per unit rate (kg, kg·m, kg·m²); the payload moves with arm 0's end-effector.
     """
     A = _momentum_matrix(system, _frames(system, state))[0]
     return A[:, :6].copy(), A[:, 6:].copy()
@@ -199,14 +206,15 @@ def base_twist_from_momentum(system, state: State, momentum=None, *,
                              prescribed_motion=None) -> np.ndarray:
     """The base twist (6,), body frame, that a total momentum implies (Eq. 6, slip 7).
 
-    ``V_b = A_b⁻¹ (P₀ − A_q q̇ − P_ξ)``. momentum : (6,) ``P₀``, world frame about the
-    origin (default zero, the free-floating case of Eq. 6). ``state.base_twist`` is ignored.
+    ``V_b = A_b⁻¹ (P₀ − A_q q̇ − P_ξ)``. momentum : (6,) ``P₀ = [L; p]``, world frame about
+    the origin, N·m·s and N·s (default zero, the free-floating case of Eq. 6).
+    ``state.base_twist`` is ignored. Returns ``[ω; v]``, rad/s and m/s.
     """
     if system.fixed_base:
         raise ValueError("a fixed base has no momentum-determined twist")
     f = _frames(system, state)
     A, mc, hc, Ic = _momentum_matrix(system, f)
-    P0 = np.zeros(6) if momentum is None else np.asarray(momentum, float).reshape(6)
+    P0 = np.zeros(6) if momentum is None else check_vector("momentum", momentum, 6)
     rhs = P0 - A[:, 6:] @ state.qd
     xi = _prescribed(system, prescribed_motion)
     if xi.shape[0]:
@@ -215,7 +223,7 @@ def base_twist_from_momentum(system, state: State, momentum=None, *,
 
 
 def generalized_jacobian(system, state: State) -> np.ndarray:
-    """Generalized Jacobian ``J*`` (6m, n) of Eq. 6–7, world frame.
+    """Generalized Jacobian ``J*`` (6m, n) of Eq. 6–7, world frame (units as :func:`ee_jacobians`).
 
     At zero total momentum, ``ee_twists == (J* @ qd).reshape(m, 6)``:
     ``J* = J_q + J_b J_r`` with ``J_r = −A_b⁻¹ A_q`` (payload included). For a fixed base,
@@ -230,7 +238,8 @@ def constraint_jacobian(system, state: State) -> np.ndarray:
     """Loop-closure Jacobian ``G`` (6(m−1), nv): ``G [V_b; q̇] = 0`` for closure-consistent rates.
 
     Row block ``j−1`` is the twist of EE ``j`` relative to the payload material point at
-    its origin, world frame. Columns: base twist (floating base only), then ``q̇``.
+    its origin, world frame ``[ω; v]``, rad/s and m/s per unit rate. Columns: base twist
+    (floating base only), then ``q̇``.
     """
     _require_payload(system, "constraint_jacobian")
     f = _frames(system, state)
@@ -254,6 +263,12 @@ def close_chain(system, state: State, *, move_first_arm: bool = False, tol: floa
     (rad or m) — e.g. when the guess is too far or a grasp is out of reach.
     """
     check_state(system, state)
+    if not (isinstance(tol, numbers.Real) and tol > 0.0):    # also rejects NaN
+        raise ValueError(f"close_chain: tol must be a positive number (rad or m), got {tol!r}")
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, numbers.Integral) \
+            or max_iterations < 1:
+        raise ValueError(f"close_chain: max_iterations must be a positive integer, got "
+                         f"{max_iterations!r}")
     if _closes_trivially(system):
         return state
     m = system.model

@@ -11,17 +11,23 @@ import numpy as np
 from coopdyn.spatial import homogeneous, quat_to_rotation
 from coopdyn.spatial.linalg3 import all_finite
 
-_UNIT_QUATERNION_TOLERANCE = 1e-6
+UNIT_QUATERNION_TOLERANCE = 1e-6
 
 
 _FIELDS = ("base_position", "base_quaternion", "base_twist", "q", "qd")
 
 
 def _vector(name: str, value, size: int | None) -> np.ndarray:
-    """``value`` flattened to float64 (a view when it already is), its size checked."""
-    a = np.asarray(value, dtype=np.float64).reshape(-1)
-    if size is not None and a.shape != (size,):
-        raise ValueError(f"State.{name} must have shape ({size},), got {np.shape(value)}")
+    """``value`` as a float64 vector (a view when it already is one), its shape checked."""
+    if value is None:
+        raise ValueError(f"State.{name} is required")
+    try:
+        a = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"State.{name} must be a vector of numbers, got {value!r:.80}") from None
+    if a.ndim != 1 or (size is not None and a.shape[0] != size):
+        raise ValueError(f"State.{name} must have shape ({'n' if size is None else size},), "
+                         f"got {a.shape}")
     return a
 
 
@@ -56,6 +62,9 @@ class State:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         q = _vector("q", self.q, None)
         n = q.shape[0]
+        if np.shape(self.qd) != (n,) and np.ndim(self.qd) == 1:
+            raise ValueError(f"State.qd must have shape ({n},) to match State.q, got "
+                             f"{np.shape(self.qd)}")
         x = np.empty(13 + 2 * n)          # one buffer; the fields are views into it
         x[0:3] = _vector("base_position", self.base_position, 3)
         x[3:7] = _vector("base_quaternion", self.base_quaternion, 4)
@@ -70,7 +79,7 @@ class State:
             raise ValueError(f"State.{name} contains NaN or infinite values")
         quat = x[3:7]
         norm = float(np.sqrt(quat @ quat))
-        if abs(norm - 1.0) > _UNIT_QUATERNION_TOLERANCE:
+        if abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE:
             raise ValueError(f"State.base_quaternion must have unit norm, got norm {norm:.9g}")
         quat /= norm
         set_("_buffer", x)               # writeable, for the kernels only (one compiled variant)
@@ -81,8 +90,15 @@ class State:
     @classmethod
     def at_rest(cls, system, q=None, *, base_position=(0.0, 0.0, 0.0),
                 base_quaternion=(0.0, 0.0, 0.0, 1.0)) -> "State":
-        """A state with zero velocities; ``q`` (n,) defaults to the model's home configuration."""
+        """A state with zero velocities.
+
+        q : (n,) joint positions, rad or m (default: the model's home configuration).
+        base_position : (3,) world frame, m. base_quaternion : (4,) base → world ``[x, y, z, w]``.
+        """
         n = system.n_joints
+        if q is not None and np.shape(q) != (n,):
+            raise ValueError(f"State.at_rest: q must have shape ({n},) for {system.name!r}, got "
+                             f"{np.shape(q)}")
         return cls(base_position=base_position, base_quaternion=base_quaternion,
                    base_twist=np.zeros(6), q=system.model.home if q is None else q,
                    qd=np.zeros(n))
@@ -126,7 +142,11 @@ def check_state(system, state: State) -> None:
     """Boundary check: ``state`` fits ``system``. Raises ValueError with the field named."""
     if not isinstance(state, State):
         raise TypeError(f"expected a coopdyn.State, got {type(state).__name__}")
-    model = system.model
+    try:
+        model = system.model
+    except AttributeError:
+        raise TypeError(f"expected a coopdyn.System (coopdyn.load_system), got "
+                        f"{type(system).__name__}") from None
     if state.vector.shape[0] != model.state_size:
         raise ValueError(f"State.q has {state.q.shape[0]} entries but {system.name!r} has "
                          f"{model.n_joints} joints")

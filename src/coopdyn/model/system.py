@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -93,7 +94,8 @@ class System:
 
     def arm_index(self, arm: str | int) -> int:
         """Index of an arm given by name or index."""
-        if isinstance(arm, int):
+        if isinstance(arm, numbers.Integral) and not isinstance(arm, bool):
+            arm = int(arm)
             if not 0 <= arm < self.n_arms:
                 raise IndexError(f"arm index {arm} out of range for {self.n_arms} arms")
             return arm

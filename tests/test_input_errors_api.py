@@ -1,0 +1,149 @@
+"""Bad arguments to the public kinematics and dynamics functions: a clear error naming the argument."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import coopdyn as cd
+
+
+@pytest.fixture(scope="module")
+def servicer():
+    s = cd.examples.load("dual_arm_servicer")
+    return s, cd.close_chain(s, cd.State.at_rest(s))
+
+
+def _bad(n, index=0, value=np.nan):
+    a = np.zeros(n)
+    a[index] = value
+    return a
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda s, st, n: cd.forward_dynamics(s, st, _bad(n, 3)), "forward_dynamics: tau contains NaN"),
+    (lambda s, st, n: cd.forward_dynamics(s, st, np.zeros(n), _bad(6, 1, np.inf)),
+     "forward_dynamics: base_wrench contains NaN"),
+    (lambda s, st, n: cd.inverse_dynamics(s, st, _bad(n)), "inverse_dynamics: qdd contains NaN"),
+    (lambda s, st, n: cd.inverse_dynamics(s, st, np.zeros(n), base_acc=_bad(6)),
+     "inverse_dynamics: base_acc contains NaN"),
+    (lambda s, st, n: cd.inverse_dynamics(s, st, np.zeros(n), base_wrench=_bad(6)),
+     "inverse_dynamics: base_wrench contains NaN"),
+    (lambda s, st, n: cd.rnea(s, st, _bad(n)), "rnea: qdd contains NaN"),
+    (lambda s, st, n: cd.aba(s, st, np.zeros(n), _bad(6)), "aba: base_wrench contains NaN"),
+])
+def test_nonfinite_inputs_are_named(servicer, call, message):
+    s, st = servicer
+    with pytest.raises(ValueError, match=message):
+        call(s, st, s.n_joints)
+
+
+def test_internal_wrenches_are_named_as_such(servicer):
+    s, st = servicer
+    qdd = np.zeros(s.n_joints)
+    with pytest.raises(ValueError, match=r"internal_wrenches must have shape \(2, 6\)"):
+        cd.inverse_dynamics(s, st, qdd, internal_wrenches=np.zeros(12))
+    with pytest.raises(ValueError, match="internal_wrenches contains NaN"):
+        cd.inverse_dynamics(s, st, qdd, internal_wrenches=np.full((2, 6), np.nan))
+    with pytest.raises(ValueError, match="internal_wrenches must have shape"):
+        cd.load_distribution(s, st, np.zeros(6), np.zeros(3))
+
+
+def test_inverse_dynamics_rejects_contradictory_base_arguments(servicer):
+    s, st = servicer
+    with pytest.raises(ValueError, match="not both"):
+        cd.inverse_dynamics(s, st, np.zeros(s.n_joints), base_acc=np.zeros(6),
+                            base_wrench=np.zeros(6))
+
+
+def test_payload_functions_name_themselves_without_a_payload():
+    s = cd.System(dataclasses.replace(cd.examples.load("single_arm_servicer").description,
+                                      payload=None))
+    assert not s.has_payload
+    st = cd.State.at_rest(s)
+    for name, call in (("grasp_map", lambda: cd.grasp_map(s, st)),
+                       ("load_distribution", lambda: cd.load_distribution(s, st, np.zeros(6))),
+                       ("internal_wrenches", lambda: cd.internal_wrenches(s, st, np.zeros((1, 6)))),
+                       ("inverse_dynamics", lambda: cd.inverse_dynamics(
+                           s, st, np.zeros(s.n_joints), internal_wrenches=np.zeros((1, 6))))):
+        with pytest.raises(ValueError, match=f"{name}.* needs? a payload"):
+            call()
+
+
+def test_baumgarte_gains_are_checked(servicer):
+    s, st = servicer
+    tau = np.zeros(s.n_joints)
+    with pytest.raises(ValueError, match=r"baumgarte must be a pair \(k_p, k_d\)"):
+        cd.forward_dynamics(s, st, tau, baumgarte=1.0)
+    with pytest.raises(ValueError, match="baumgarte gains must be finite"):
+        cd.forward_dynamics(s, st, tau, baumgarte=(np.nan, 1.0))
+    with pytest.raises(ValueError, match="baumgarte gains must be finite and ≥ 0"):
+        cd.forward_dynamics(s, st, tau, baumgarte=(-1.0, 1.0))
+    assert cd.forward_dynamics(s, st, tau, baumgarte=(4.0, 4.0)).regular
+
+
+def test_momentum_argument_is_checked(servicer):
+    s, st = servicer
+    with pytest.raises(ValueError, match="momentum contains NaN"):
+        cd.base_twist_from_momentum(s, st, np.full(6, np.nan))
+    with pytest.raises(ValueError, match=r"momentum must have shape \(6,\)"):
+        cd.base_twist_from_momentum(s, st, np.zeros(5))
+
+
+def test_a_system_that_is_not_one_is_named(servicer):
+    _, st = servicer
+    with pytest.raises(TypeError, match="expected a coopdyn.System.*got str"):
+        cd.forward_kinematics("dual_arm_servicer", st)
+
+
+def test_state_shapes_are_checked_not_flattened(servicer):
+    s, st = servicer
+    with pytest.raises(ValueError, match=r"State.at_rest: q must have shape \(14,\)"):
+        cd.State.at_rest(s, q=np.zeros(3))
+    with pytest.raises(ValueError, match=r"State.qd must have shape \(3,\) to match State.q"):
+        st.replace(q=np.zeros(3))
+    with pytest.raises(ValueError, match=r"State.q must have shape \(n,\), got \(2, 7\)"):
+        st.replace(q=st.q.reshape(2, 7))
+    with pytest.raises(ValueError, match=r"State.base_position must have shape \(3,\), got \(1, 3\)"):
+        st.replace(base_position=[[0.0, 0.0, 0.0]])
+    with pytest.raises(ValueError, match="State.q is required"):
+        st.replace(q=None)
+    with pytest.raises(ValueError, match="State.q must be a vector of numbers"):
+        st.replace(q="abc")
+
+
+def test_close_chain_options_are_checked(servicer):
+    s, st = servicer
+    for tol in (-1.0, 0.0, float("nan"), "1e-9"):
+        with pytest.raises(ValueError, match="tol must be a positive number"):
+            cd.close_chain(s, st, tol=tol)
+    for it in (0, 2.5, True):
+        with pytest.raises(ValueError, match="max_iterations must be a positive integer"):
+            cd.close_chain(s, st, max_iterations=it)
+
+
+def test_batch_quaternions_are_held_to_the_state_tolerance(servicer):
+    s, st = servicer
+    n = s.n_joints
+    X = np.tile(st.vector, (3, 1))
+    quat = X[:, 3:7].copy()
+
+    def batch(quat):
+        return cd.forward_dynamics_batch(s, X[:, 0:3], quat, X[:, 7:13], X[:, 13:13 + n],
+                                         X[:, 13 + n:], np.zeros((3, n)))
+
+    quat[2] = 0.0
+    with pytest.raises(ValueError, match="base_quaternion must have unit norm: row 2"):
+        batch(quat)
+    quat[2] = 2.0 * X[2, 3:7]
+    with pytest.raises(ValueError, match="row 2 has norm 2"):
+        batch(quat)
+    quat[2] = (1.0 + 1e-9) * X[2, 3:7]   # within the tolerance: normalised, as State does
+    assert batch(quat).regular.all()
+
+
+def test_arm_indices_may_be_numpy_integers(servicer):
+    s, _ = servicer
+    assert s.joint_slice(np.int64(1)) == s.joint_slice(1) == s.joint_slice(s.arm_names[1])
+    with pytest.raises(IndexError):
+        s.joint_slice(np.int64(2))
