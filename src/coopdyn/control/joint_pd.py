@@ -4,24 +4,26 @@ from __future__ import annotations
 
 import numpy as np
 
+from coopdyn.control._checks import as_array
 from coopdyn.dynamics import nonlinear_effects
 
 
 class JointPD:
     """``τ = K_p (q_ref − q) + K_d (q̇_ref − q̇) + C_q(q, q̇)``.
 
-    q_ref, qd_ref : (n,) targets (rad or m; rad/s or m/s). kp, kd : scalars or (n,) gains
-    (N·m/rad, N·m·s/rad). bias_compensation adds the tree's velocity-product and gravity
+    q_ref, qd_ref : (n,) targets (rad or m; rad/s or m/s), or a scalar for every joint.
+    kp, kd : scalars or (n,) gains (N·m/rad, N·m·s/rad; N/m, N·s/m for a prismatic joint).
+    bias_compensation adds the tree's velocity-product and gravity
     torques ``C_q`` (:func:`coopdyn.nonlinear_effects`). Returns no base wrench.
     """
 
     def __init__(self, system, q_ref, kp, kd, *, qd_ref=None, bias_compensation: bool = True):
         n = system.n_joints
         self.system = system
-        self.q_ref = np.broadcast_to(np.asarray(q_ref, float), (n,)).copy()
-        self.qd_ref = np.zeros(n) if qd_ref is None else np.broadcast_to(np.asarray(qd_ref, float), (n,)).copy()
-        self.kp = np.broadcast_to(np.asarray(kp, float), (n,)).copy()
-        self.kd = np.broadcast_to(np.asarray(kd, float), (n,)).copy()
+        self.q_ref = _per_joint("q_ref", q_ref, n)
+        self.qd_ref = np.zeros(n) if qd_ref is None else _per_joint("qd_ref", qd_ref, n)
+        self.kp = _per_joint("kp", kp, n)
+        self.kd = _per_joint("kd", kd, n)
         self.bias_compensation = bias_compensation
 
     def __call__(self, t, state):
@@ -29,3 +31,8 @@ class JointPD:
         if self.bias_compensation:
             tau = tau + nonlinear_effects(self.system, state)[-self.system.n_joints:]
         return tau, None
+
+
+def _per_joint(name: str, value, n: int) -> np.ndarray:
+    """A scalar or (n,) value as an (n,) array, checked."""
+    return as_array(name, value, (n,), hint=" (or a scalar, for every joint)", scalar=True)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from coopdyn._jit import jit
+from coopdyn.control._checks import as_array, check_poses
 from coopdyn.spatial import homogeneous, rpy_to_rotation, so3_log
 from coopdyn.spatial.rotation import so3_exp
 
@@ -64,7 +65,9 @@ def sample_into(times, poses, log, axis, step, t, pose, twist, acc):
 class PosePath:
     """A pose trajectory through waypoints (world frame).
 
-    times : (K,) strictly increasing, s. poses : (K, 4, 4) payload poses at those times.
+    times : (K,) finite, strictly increasing, s (K ≥ 1). poses : (K, 4, 4) homogeneous
+    payload poses at those times, world frame, translation in m (rotation blocks
+    orthonormal with det +1, bottom rows ``[0, 0, 0, 1]``).
     Before the first and after the last waypoint the pose holds.
     """
 
@@ -72,12 +75,17 @@ class PosePath:
     poses: np.ndarray
 
     def __post_init__(self):
-        t = np.array(self.times, dtype=np.float64).reshape(-1)
-        T = np.array(self.poses, dtype=np.float64).reshape(-1, 4, 4)
-        if t.shape[0] < 1 or t.shape[0] != T.shape[0]:
-            raise ValueError("PosePath needs one pose per waypoint time (at least one)")
-        if np.any(np.diff(t) <= 0.0):
-            raise ValueError("PosePath.times must be strictly increasing")
+        t = as_array("PosePath.times", self.times, ("K",), hint=", s")
+        if t.shape[0] < 1:
+            raise ValueError("PosePath.times needs at least one waypoint time, got none")
+        step = np.flatnonzero(np.diff(t) <= 0.0)
+        if step.size:
+            k = int(step[0])
+            raise ValueError(f"PosePath.times must be strictly increasing, got times[{k}] = "
+                             f"{t[k]:g} then times[{k + 1}] = {t[k + 1]:g}")
+        T = as_array("PosePath.poses", self.poses, (t.shape[0], 4, 4),
+                     hint=" (one 4×4 pose per time, world, m)")
+        check_poses("PosePath.poses", T)
         # per segment, derived once: the rotation log u (world: R_k u) and the displacement
         u = np.array([so3_log(np.ascontiguousarray(Ta[:3, :3].T @ Tb[:3, :3]))
                       for Ta, Tb in zip(T[:-1], T[1:])]).reshape(-1, 3)

@@ -13,8 +13,11 @@ self-motion toward a posture: ``q̈_preferred = k_p,null (q_posture − q) − k
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
+from coopdyn.control._checks import as_array
 from coopdyn.control.gains import second_order
 from coopdyn.control.path import PosePath
 from coopdyn.dynamics import consistent_accelerations, inverse_dynamics
@@ -26,12 +29,14 @@ class PayloadTracking:
     """Make the payload follow ``path`` (a :class:`PosePath`).
 
     bandwidth, attitude_bandwidth : closed-loop bandwidths (rad/s) of position and attitude.
-    squeeze : (m, 6) internal wrench set point ``[n; f]`` per grasp, in the **payload** frame
-        (e.g. ``±f`` along the line between two grasps); its null-space part is applied.
+    squeeze : (m, 6) internal wrench set point ``[n; f]`` per grasp, N·m and N, in the
+        **payload** frame (e.g. ``±f`` along the line between two grasps); its null-space
+        part is applied. For a force toward the payload COM at each grasp (the scenario
+        files' scalar ``squeeze``) use :func:`coopdyn.cli.controllers.radial_squeeze`.
     base_controller : for a free-flying base, a controller whose base wrench is applied and
         accounted for (e.g. :class:`~coopdyn.control.BaseStationKeeping`).
-    posture : (n,) joint posture that redundant arms keep in their null space (default: the
-        model's home). null_bandwidth : rad/s of that null-space regulation.
+    posture : (n,) joint posture, rad or m, that redundant arms keep in their null space
+        (default: the model's home). null_bandwidth : rad/s of that null-space regulation.
     """
 
     def __init__(self, system, path: PosePath, *, bandwidth: float = 2.0,
@@ -39,16 +44,18 @@ class PayloadTracking:
                  posture=None, null_bandwidth: float = 1.0):
         if not system.has_payload:
             raise ValueError("payload tracking needs a payload")
+        if not isinstance(path, PosePath):
+            raise TypeError(f"path must be a coopdyn.control.PosePath, got {type(path).__name__}")
         self.system = system
         self.path = path
         self.kp, self.kd = second_order(bandwidth)
         self.kp_ang, self.kd_ang = second_order(attitude_bandwidth or bandwidth)
         self._kp6 = np.repeat([self.kp_ang, self.kp], 3)      # per [ω; v] component
         self._kd6 = np.repeat([self.kd_ang, self.kd], 3)
-        self.squeeze = None if squeeze is None else np.asarray(squeeze, float).reshape(system.n_arms, 6)
+        self.squeeze = None if squeeze is None else _squeeze(system, squeeze)
         self.base_controller = base_controller
         self.posture = system.model.home.copy() if posture is None else \
-            np.asarray(posture, float).reshape(system.n_joints)
+            as_array("posture", posture, (system.n_joints,), hint=", rad or m")
         self.kp_null, self.kd_null = second_order(null_bandwidth)
 
     def reference(self, t):
@@ -87,3 +94,14 @@ class PayloadTracking:
         if self.squeeze is None:
             return None
         return (self.squeeze.reshape(-1, 3) @ T[:3, :3].T).reshape(-1, 6)   # R n_j and R f_j
+
+
+def _squeeze(system, squeeze) -> np.ndarray:
+    """The squeeze set point checked: (m, 6), not a scalar force."""
+    m = system.n_arms
+    if isinstance(squeeze, numbers.Real):
+        raise ValueError(f"squeeze must have shape ({m}, 6), one [n; f] per grasp (payload frame, "
+                         f"N·m and N), got the scalar {squeeze!r}; for a force of {squeeze!r} N "
+                         f"toward the payload COM use "
+                         f"coopdyn.cli.controllers.radial_squeeze(system, {squeeze!r})")
+    return as_array("squeeze", squeeze, (m, 6), hint=", one [n; f] per grasp (payload frame)")

@@ -32,10 +32,11 @@ def damped_pseudo_inverse_apply(J: np.ndarray, v: np.ndarray, damping: float,
 class ResolvedRate:
     """Track a twist (or a pose path) of the payload or of one arm's end-effector.
 
-    target : ``"payload"``, or an arm name for systems without a payload. twist : callable ``t → (6,)`` world ``[ω; v]``
-    (for the payload ``v`` is the COM velocity; for an arm, the EE origin's), or a
-    :class:`PosePath` followed with pose feedback ``gain`` (1/s). velocity_gain : 1/s of
-    the inner velocity loop. damping, threshold : damped least squares (see above).
+    target : ``"payload"``, or an arm name for systems without a payload.
+    twist : callable ``t (s) → (6,)`` world ``[ω; v]``, rad/s and m/s (for the payload ``v``
+    is the COM velocity; for an arm, the EE origin's), or a :class:`PosePath` followed with
+    pose feedback ``gain`` (1/s). velocity_gain : 1/s of the inner velocity loop.
+    damping, threshold : damped least squares (see above).
     """
 
     def __init__(self, system, twist, *, target: str = "payload", gain: float = 1.0,
@@ -46,6 +47,9 @@ class ResolvedRate:
             raise ValueError("target 'payload' needs a payload")
         if target != "payload" and system.has_payload:
             raise ValueError("with a payload the arms move together: use target='payload'")
+        if not (isinstance(twist, PosePath) or callable(twist)):
+            raise TypeError(f"twist must be a PosePath or a callable t -> (6,), got "
+                            f"{type(twist).__name__}")
         self.system = system
         self.arm = None if target == "payload" else system.arm_index(target)
         self.twist = twist
@@ -66,7 +70,7 @@ class ResolvedRate:
         if isinstance(self.twist, PosePath):
             T_ref, V_ref, _ = self.twist.sample(t)
             return V_ref + self.gain * pose_error(self._current_pose(state), T_ref)
-        return np.asarray(self.twist(t), float).reshape(6)
+        return _twist_value(self.twist(t), t)
 
     def joint_rates(self, t, state) -> np.ndarray:
         """``q̇*`` (n,) through the generalized Jacobian, damped least squares."""
@@ -93,3 +97,16 @@ class ResolvedRate:
         else:
             qdd = qdd_pref
         return inverse_dynamics(s, state, qdd).tau, None
+
+
+def _twist_value(value, t) -> np.ndarray:
+    """What the twist callable returned at ``t``, checked: (6,) numbers."""
+    try:
+        v = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        v = None
+    if v is None or v.shape != (6,):
+        got = type(value).__name__ if v is None else f"shape {v.shape}"
+        raise ValueError(f"twist(t) must return a (6,) world twist [ω; v] (rad/s, m/s); at "
+                         f"t = {t:.6g} s it returned {got}")
+    return v

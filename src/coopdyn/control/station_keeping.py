@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from coopdyn.control._checks import as_array, unit_quaternion
 from coopdyn.control.gains import second_order
 from coopdyn.spatial import quat_to_rotation, so3_log
+from coopdyn.state import check_state
 
 
 class BaseStationKeeping:
@@ -17,6 +19,12 @@ class BaseStationKeeping:
     base (diagonal of the base block of the joint-space inertia) so the gains are
     bandwidths (rad/s). Each axis saturates at ``max_force`` (N) and ``max_torque`` (N·m),
     as on/off thruster pairs do. Returns no joint torques.
+
+    target_position : (3,) base-frame origin to hold, world frame, m.
+    target_quaternion : (4,) base → world rotation to hold, ``[x, y, z, w]``, unit norm
+        (to :class:`~coopdyn.State`'s tolerance; then normalised).
+    initial_state : a :class:`~coopdyn.State` whose base pose is the default for either target.
+    Either both targets or ``initial_state`` must be given.
     """
 
     def __init__(self, system, target_position=None, target_quaternion=None, *,
@@ -25,11 +33,17 @@ class BaseStationKeeping:
         if system.fixed_base:
             raise ValueError("station keeping needs a floating base")
         if initial_state is not None:
+            check_state(system, initial_state)
             target_position = initial_state.base_position if target_position is None else target_position
             target_quaternion = initial_state.base_quaternion if target_quaternion is None else target_quaternion
+        for name, value in (("target_position", target_position),
+                            ("target_quaternion", target_quaternion)):
+            if value is None:
+                raise ValueError(f"BaseStationKeeping needs {name}: give target_position (3,) m "
+                                 "and target_quaternion (4,) [x, y, z, w], world, or initial_state")
         self.system = system
-        self.p_ref = np.asarray(target_position, float).reshape(3)
-        self.R_ref = quat_to_rotation(np.asarray(target_quaternion, float).reshape(4))
+        self.p_ref = as_array("target_position", target_position, (3,), hint=", m, world")
+        self.R_ref = quat_to_rotation(unit_quaternion("target_quaternion", target_quaternion))
         self.kp_lin, self.kd_lin = second_order(bandwidth)
         self.kp_ang, self.kd_ang = second_order(attitude_bandwidth or bandwidth)
         self.mass = system.total_mass

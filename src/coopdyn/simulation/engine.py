@@ -8,6 +8,7 @@ diagnostic while keeping the trajectory so far.
 
 from __future__ import annotations
 
+import numbers
 import time
 from typing import Callable
 
@@ -16,14 +17,14 @@ import numpy as np
 
 from coopdyn._jit import is_compiled
 from coopdyn.algorithms.constrained import STATUS_OK
-from coopdyn.dynamics import forward_dynamics
+from coopdyn.dynamics import check_baumgarte, forward_dynamics
 from coopdyn.kinematics import forward_kinematics
 from coopdyn.simulation import integrators as _int
 from coopdyn.simulation.diagnostics import row_diagnostics
 from coopdyn.simulation.profile import WrenchProfile
 from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
 from coopdyn.simulation.trajectory import Trajectory
-from coopdyn.state import State, check_state
+from coopdyn.state import State, check_state, check_vector
 
 METHODS = ("rk4", "rk45", "dop853")
 CHUNK = 250  # compiled steps between progress reports and interrupt checks (no controller)
@@ -52,23 +53,62 @@ def _profile_arrays(base_wrench):
         return np.zeros(0), np.zeros((0, 6)), 0, None
     if callable(base_wrench) and not isinstance(base_wrench, WrenchProfile):
         return np.zeros(0), np.zeros((0, 6)), 0, base_wrench
-    p = base_wrench if isinstance(base_wrench, WrenchProfile) else WrenchProfile.constant(base_wrench)
+    p = base_wrench if isinstance(base_wrench, WrenchProfile) else \
+        WrenchProfile.constant(_constant_wrench(base_wrench))
     # writeable copies of the profile's read-only arrays: a read-only array is another type
     # to the compiled loop, which would then compile a second rk4_run (about 15 s)
     return np.array(p.times), np.array(p.values), p.mode, None
 
 
+def _got(value) -> str:
+    """What a value looks like, for a message: ``shape (k,)``, or its type if not numbers."""
+    try:
+        return f"shape {np.shape(np.asarray(value, dtype=np.float64))}"
+    except (TypeError, ValueError):
+        return f"type {type(value).__name__}"
+
+
+def _floats(value):
+    """A fresh writeable float64 C array (a read-only array is another type to the compiled
+    loop), or None when ``value`` holds no numbers."""
+    try:
+        return np.array(value, dtype=np.float64, order="C")
+    except (TypeError, ValueError):
+        return None
+
+
+def _constant_wrench(value) -> np.ndarray:
+    """A constant base_wrench argument checked: (6,) finite numbers."""
+    w = _floats(value)
+    if w is None or w.shape != (6,):
+        raise ValueError("base_wrench must be None, a (6,) wrench [n; f] (N·m, N, base frame), a "
+                         f"WrenchProfile or a callable t -> (6,), got {_got(value)}")
+    return check_vector("base_wrench", w, 6)
+
+
 def _controller_output(controller, t, state, n):
     out = controller(t, state)
-    if not (isinstance(out, tuple) and len(out) == 2):
-        raise TypeError("a controller must return (tau, base_wrench)")
-    # fresh writeable copies: a read-only array is another type to the compiled loop
-    tau = np.array(out[0], dtype=np.float64, order="C")
-    fb = np.zeros(6) if out[1] is None else np.array(out[1], dtype=np.float64, order="C")
-    if tau.shape != (n,) or fb.shape != (6,):
-        raise ValueError(f"controller returned tau {tau.shape} and base_wrench {fb.shape}; "
-                         f"expected ({n},) and (6,)")
+    if not (isinstance(out, (tuple, list)) and len(out) == 2):
+        size = f" of length {len(out)}" if isinstance(out, (tuple, list)) else ""
+        raise TypeError(f"a controller must return (tau, base_wrench), a tuple or list of two; "
+                        f"at t = {t:.6g} s it returned a {type(out).__name__}{size}")
+    tau = _floats(out[0])
+    fb = np.zeros(6) if out[1] is None else _floats(out[1])
+    if tau is None or fb is None or tau.shape != (n,) or fb.shape != (6,):
+        raise ValueError(f"the controller returned tau of {_got(out[0])} and base_wrench of "
+                         f"{'None' if out[1] is None else _got(out[1])} at t = {t:.6g} s; "
+                         f"expected ({n},) and (6,) or None")
     return tau, fb
+
+
+def _profile_output(wfun, t):
+    """The base_wrench callable's value at ``t``, checked: (6,)."""
+    raw = wfun(t)
+    w = _floats(raw)
+    if w is None or w.shape != (6,):
+        raise ValueError(f"base_wrench(t) must return a (6,) wrench [n; f] (N·m, N), base frame; "
+                         f"at t = {t:.6g} s it returned {_got(raw)}")
+    return w
 
 
 class _Run:
@@ -96,42 +136,49 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
              failure_tol: float = 1e-6, progress: Callable[[float], None] | None = None) -> Trajectory:
     """Simulate the closed chain for ``duration`` seconds.
 
-    controller : ``(t, state) -> (tau (n,), base_wrench (6,) or None)``, called every
-        ``control_period`` seconds (default: every step ``dt``) and held in between, as a
-        digital controller is. None: zero torques. Between controller calls the steps run
-        compiled. A Numba ``@njit`` controller is called as ``(t, x) -> (tau, base_wrench)``
-        with ``x`` (13 + 2n,) the packed state ``[p_b, quat_b, V_b, q, q̇]`` (as
-        :attr:`State.vector`), and with RK4 the whole loop, controller included, stays compiled
-        (about 2× faster per step than a Python controller called every step; compiling the
-        loop for a new controller takes a few seconds once per process).
-    base_wrench : thruster wrench ``[n; f]`` on the base, base frame: None, a (6,) constant,
-        a :class:`WrenchProfile` (evaluated at the RK4 stage times), or a callable ``t → (6,)``
-        (held over each control period). Summed with the controller's. Ignored for a fixed base.
+    duration, dt : s, finite and > 0; ``duration`` a whole number of steps ``dt``.
+    controller : ``(t, state) -> (tau, base_wrench)`` (a tuple or list of two): ``tau`` (n,)
+        joint torques and forces (N·m, N), ``base_wrench`` (6,) ``[n; f]`` on the base, base
+        frame (N·m, N), or None. Called every ``control_period`` seconds (default: every step
+        ``dt``) and held in between, as a digital controller is. None: zero torques. Between
+        controller calls the steps run compiled. A Numba ``@njit`` controller is called as
+        ``(t, x) -> (tau, base_wrench)`` with ``x`` (13 + 2n,) the packed state
+        ``[p_b, quat_b, V_b, q, q̇]`` (as :attr:`State.vector`), and with RK4 the whole loop,
+        controller included, stays compiled (about 2× faster per step than a Python
+        controller called every step; compiling the loop for a new controller takes a few
+        seconds once per process).
+    base_wrench : thruster wrench ``[n; f]`` on the base, base frame, N·m and N: None, a (6,)
+        constant, a :class:`WrenchProfile` (evaluated at the RK4 stage times), or a callable
+        ``t → (6,)`` (held over each control period). Summed with the controller's. Ignored
+        for a fixed base.
     method : ``"rk4"`` (fixed step ``dt``) or ``"rk45"`` / ``"dop853"`` (scipy's error-
-        controlled integrators with ``rtol``, ``atol``; ``dt`` is then the output interval).
-    projection : restore the closure after every step (default). baumgarte : ``(k_p, k_d)``
-        gains, or True for :func:`baumgarte_gains`; off by default.
-    save_every : keep every k-th step (the last one is always kept).
+        controlled integrators with ``rtol``, ``atol`` > 0; ``dt`` is then the output interval).
+    projection : restore the closure after every step (default), to ``projection_tol``
+        (rad, m). baumgarte : ``(k_p, k_d)`` gains ≥ 0 (1/s², 1/s), or True for
+        :func:`baumgarte_gains`; off by default (None or False).
+    save_every : keep every k-th step, an int ≥ 1 (the last one is always kept).
     progress : called with the completed fraction as the run advances.
 
-    The state must be closed to ``failure_tol`` (use :func:`coopdyn.close_chain`); it is
-    projected once before the first step. A NaN, a closure that projection cannot restore,
-    or a constraint that turns singular stops the run: the returned trajectory then has
-    ``status`` set and a one-line ``message``, and ends at the last good state. Ctrl-C
+    The state must be closed to ``failure_tol`` (rad, m; use :func:`coopdyn.close_chain`); it
+    is projected once before the first step. A NaN (the message names the controller or the
+    base_wrench callable when their output was not finite), a closure that projection cannot
+    restore, or a constraint that turns singular stops the run: the returned trajectory then
+    has ``status`` set and a one-line ``message``, and ends at the last good state. Ctrl-C
     returns what was computed with ``status == "interrupted"``.
     """
     check_state(system, state)
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    _check_options(method, controller, progress, projection, save_every)
+    duration, dt = _positive("duration", duration, " (s)"), _positive("dt", dt, " (s)")
+    rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
+    projection_tol = _positive("projection_tol", projection_tol, " (rad, m)")
+    failure_tol = _positive("failure_tol", failure_tol, " (rad, m)")
     n_steps = _whole_steps(duration, dt, "duration")
-    every = 1 if control_period is None else _whole_steps(control_period, dt, "control_period")
-    if controller is None and control_period is None:
-        every = CHUNK
-    if int(save_every) < 1:
-        raise ValueError("save_every must be at least 1")
-    if baumgarte is True:
-        baumgarte = baumgarte_gains(dt)
-    kp, kd = (0.0, 0.0) if not baumgarte else (float(baumgarte[0]), float(baumgarte[1]))
+    profile = _profile_arrays(base_wrench)
+    every = 1 if control_period is None else \
+        _whole_steps(_positive("control_period", control_period, " (s)"), dt, "control_period")
+    if controller is None and control_period is None and profile[3] is None:
+        every = CHUNK          # nothing to call between steps: long compiled chunks
+    kp, kd = _baumgarte(baumgarte, dt)
     m = system.model
     err = float(np.abs(forward_kinematics(system, state).closure_error).max(initial=0.0))
     if err > failure_tol:
@@ -143,7 +190,6 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
         if flag == PROJECTION_FAILED:
             raise ValueError("the initial state could not be projected onto the closure")
     start = unpack_state(x0, m.n_joints)
-    profile = _profile_arrays(base_wrench)
     opts = dict(kp=kp, kd=kd, project=projection, proj_tol=projection_tol, fail_tol=failure_tol,
                 allow_redundant=not forward_dynamics(system, start, np.zeros(m.n_joints)).regular)
     run = _Run(system, n_steps)
@@ -164,7 +210,7 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
                 projection=projection, baumgarte=[kp, kd],
                 controller=_controller_name(controller),
                 wall_time=time.perf_counter() - wall)
-    return _trajectory(system, run, dt, save_every, controller, meta)
+    return _trajectory(system, run, dt, save_every, controller, profile[3], meta)
 
 
 def _controller_name(controller) -> str | None:
@@ -182,11 +228,42 @@ def _interrupted(err: BaseException) -> bool:
     return False
 
 
+def _positive(name, value, unit="") -> float:
+    """``value`` as a float, finite and > 0, or an error naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a number > 0{unit}, got {value!r}")
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be finite and > 0{unit}, got {value!r}")
+    return float(value)
+
+
+def _check_options(method, controller, progress, projection, save_every) -> None:
+    """Boundary checks of simulate's non-numeric options."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    for name, f in (("controller", controller), ("progress", progress)):
+        if f is not None and not callable(f):
+            raise TypeError(f"{name} must be a callable or None, got {type(f).__name__}")
+    if not isinstance(projection, (bool, np.bool_)):
+        raise TypeError(f"projection must be True or False, got {projection!r}")
+    if isinstance(save_every, bool) or not isinstance(save_every, numbers.Integral):
+        raise TypeError(f"save_every must be a whole number ≥ 1, got {save_every!r}")
+    if save_every < 1:
+        raise ValueError(f"save_every must be a whole number ≥ 1, got {save_every!r}")
+
+
+def _baumgarte(gains, dt) -> tuple[float, float]:
+    """``(k_p, k_d)``: zero when off (None or False), :func:`baumgarte_gains` for True."""
+    if gains is None or gains is False:
+        return 0.0, 0.0
+    return baumgarte_gains(dt) if gains is True else check_baumgarte(gains)
+
+
 def _whole_steps(span, dt, name) -> int:
-    if not (span > 0 and dt > 0 and np.isfinite(span) and np.isfinite(dt)):
-        raise ValueError(f"{name} and dt must be positive and finite")
     k = int(round(span / dt))
-    if k < 1 or abs(k * dt - span) > 1e-9 * span:
+    if k < 1:
+        raise ValueError(f"{name} ({span} s) must be at least one step dt ({dt} s)")
+    if abs(k * dt - span) > 1e-9 * span:
         raise ValueError(f"{name} ({span} s) must be a whole number of steps dt ({dt} s)")
     return k
 
@@ -199,7 +276,7 @@ def _command(controller, t, x, n, wfun):
         arg = x.copy() if is_compiled(controller) else unpack_state(x, n)
         tau, fb = _controller_output(controller, t, arg, n)
     if wfun is not None:
-        fb = fb + np.asarray(wfun(t), dtype=np.float64).reshape(6)
+        fb = fb + _profile_output(wfun, t)
     return tau, fb
 
 
@@ -322,7 +399,19 @@ _MESSAGES = {
 }
 
 
-def _trajectory(system, run, dt, save_every, controller, meta) -> Trajectory:
+def _fault_message(run, t, controller, wfun) -> str:
+    """The one-line diagnostic of a fault at ``t``; a non-finite step names the command."""
+    k = run.rows - 1
+    if run.status == _int.NAN and not np.all(np.isfinite(run.TAU[k])):
+        return f"the controller returned a non-finite tau at t = {t:.6g} s"
+    if run.status == _int.NAN and not np.all(np.isfinite(run.FB[k])):
+        source = "the base_wrench callable" if controller is None else \
+            "the controller" if wfun is None else "the controller or the base_wrench callable"
+        return f"{source} returned a non-finite base_wrench at t = {t:.6g} s"
+    return _MESSAGES[run.status].format(t=t)
+
+
+def _trajectory(system, run, dt, save_every, controller, wfun, meta) -> Trajectory:
     m = system.model
     n, na = m.n_joints, m.n_arms
     rows = run.rows
@@ -351,7 +440,7 @@ def _trajectory(system, run, dt, save_every, controller, meta) -> Trajectory:
     if run.interrupted:
         message = f"interrupted at t = {t[-1] if T else 0.0:.6g} s"
     elif run.status != _int.OK:
-        message = _MESSAGES[run.status].format(t=t[-1])
+        message = _fault_message(run, t[-1], controller, wfun)
     return Trajectory(
         t=t, q=X[:, 13:13 + n], qd=X[:, 13 + n:], qdd=XD[:, 13 + n:],
         base_position=X[:, 0:3], base_quaternion=X[:, 3:7], base_twist=X[:, 7:13],

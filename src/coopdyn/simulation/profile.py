@@ -26,10 +26,12 @@ class WrenchProfile:
     interpolation: str = "hold"
 
     def __post_init__(self):
-        t = np.array(self.times, dtype=np.float64).reshape(-1)
-        v = np.array(self.values, dtype=np.float64).reshape(-1, 6)
-        if t.shape[0] == 0 or t.shape[0] != v.shape[0]:
-            raise ValueError("WrenchProfile needs as many times as 6-vectors of values (at least one)")
+        t, v = _numbers("times", self.times), _numbers("values", self.values)
+        if t.ndim != 1 or t.shape[0] == 0:
+            raise ValueError(f"WrenchProfile.times must have shape (K,) with K ≥ 1, got {t.shape}")
+        if v.shape != (t.shape[0], 6):
+            raise ValueError(f"WrenchProfile.values must have shape ({t.shape[0]}, 6), one "
+                             f"[n; f] per time, got {v.shape}")
         if np.any(np.diff(t) <= 0.0):
             raise ValueError("WrenchProfile.times must be strictly increasing")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
@@ -52,6 +54,14 @@ class WrenchProfile:
     def __call__(self, t: float) -> np.ndarray:
         """The wrench (6,) at time ``t`` (s)."""
         return profile_value(self.times, self.values, self.mode, float(t))
+
+
+def _numbers(name: str, value) -> np.ndarray:
+    try:
+        return np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(f"WrenchProfile.{name} must be an array of numbers, got "
+                        f"{value!r}") from None
 
 
 @jit

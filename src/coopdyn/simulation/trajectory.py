@@ -21,18 +21,21 @@ _ARRAYS = ("t", "q", "qd", "qdd", "base_position", "base_quaternion", "base_twis
 class Trajectory:
     """Time histories of a run; ``T`` rows, one per saved instant.
 
-    t : (T,) s. q, qd, qdd : (T, n) joint positions (rad, m), rates and accelerations.
+    t : (T,) s. q, qd, qdd : (T, n) joint positions (rad, m), rates (rad/s, m/s) and
+    accelerations (rad/s², m/s²).
     base_position : (T, 3) m, world. base_quaternion : (T, 4) ``[x, y, z, w]`` base → world.
-    base_twist : (T, 6) ``[ω; v]`` base frame. base_acc : (T, 6) its time derivative.
-    payload_pose : (T, 4, 4) world (identity rows without a payload).
-    payload_twist : (T, 6) ``[ω; v_com]`` world.
+    base_twist : (T, 6) ``[ω; v]`` base frame, rad/s and m/s. base_acc : (T, 6) its time
+    derivative, rad/s² and m/s².
+    payload_pose : (T, 4, 4) world, m (identity rows without a payload).
+    payload_twist : (T, 6) ``[ω; v_com]`` world, rad/s and m/s.
     momentum : (T, 6) ``[L; p]`` world, about the origin (N·m·s, N·s).
     kinetic_energy : (T,) J. closure_error : (T, m, 6) per arm (rad, m), world.
     tau : (T, n) applied joint torques (N·m, N). base_wrench : (T, 6) applied ``[n; f]``,
-    base frame. ee_wrenches : (T, m, 6) ``[n; f]`` by each EE on the payload, world, about
-    the EE origin. internal_wrenches : (T, m, 6) the internal (squeeze) part of
-    ``ee_wrenches``: their component in the null space of the grasp map ``Wᵀ`` (it does not
-    move the payload; see :mod:`coopdyn.dynamics`), same frames. payload_reference : (T, 4, 4) the controller's desired payload pose, or
+    base frame, N·m and N. ee_wrenches : (T, m, 6) ``[n; f]`` by each EE on the payload,
+    world, about the EE origin, N·m and N. internal_wrenches : (T, m, 6) the internal
+    (squeeze) part of ``ee_wrenches``: their component in the null space of the grasp map
+    ``Wᵀ`` (it does not move the payload; see :mod:`coopdyn.dynamics`), same frames and
+    units. payload_reference : (T, 4, 4) the controller's desired payload pose, world, m, or
     NaN where there is none.
     status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``, ``"closure"``, ``"singular"``,
     ``"controller"``: a compiled controller returned arrays of the wrong size).
