@@ -197,12 +197,33 @@ def test_a_nan_stops_the_run_and_keeps_the_trajectory():
     assert 40 < len(tr) <= 52 and np.all(np.isfinite(tr.q))
 
 
+def _kick(system, base_wrench=None):
+    """A torque step far too large for the step: the integration breaks down after t = 0.1 s."""
+    return lambda t, s: (np.full(system.n_joints, 5e4 if t >= 0.1 else 0.0), base_wrench)
+
+
 def test_a_closure_that_cannot_be_restored_stops_the_run():
     system, state = _moving_example()
-    kick = lambda t, s: (np.full(system.n_joints, 5e4 if t >= 0.1 else 0.0), None)  # noqa: E731
-    tr = cd.simulate(system, state, duration=1.0, dt=1e-2, controller=kick)
+    # a thruster wrench: momentum is not conserved, so only the closure check can stop it
+    tr = cd.simulate(system, state, duration=1.0, dt=1e-2, controller=_kick(system, np.full(6, 1e-3)))
     assert tr.status in ("closure", "nan") and tr.message
     assert 0.1 <= tr.t[-1] < 1.0 and np.all(np.isfinite(tr.q))
+
+
+def test_a_diverging_free_floating_run_is_cut_at_its_last_accurate_state():
+    """The same kick free-floating: the momentum drift shows the breakdown before the closure
+    fails, and the trajectory keeps only the rows within the drift tolerance."""
+    system, state = _moving_example()
+    tr = cd.simulate(system, state, duration=1.0, dt=1e-2, controller=_kick(system))
+    assert tr.status == "diverged" and "the integration diverged at t = " in tr.message
+    assert "the run went on to" in tr.message and "closure" in tr.message
+    assert 0.1 <= tr.t[-1] < 1.0
+    M = cd.simulation.divergence.total_mass(system)
+    bound = np.sqrt(2.0 * M * np.maximum.accumulate(tr.kinetic_energy))
+    drift = np.linalg.norm(tr.momentum[:, 3:] - tr.momentum[0, 3:], axis=1)
+    assert np.all(drift <= cd.simulation.divergence.DRIFT_TOLERANCE * bound + 1e-9)
+    fine = cd.simulate(system, state, duration=0.1, dt=1e-2, controller=_kick(system))
+    assert fine.ok                                   # before the kick: accurate, not flagged
 
 
 def test_a_constraint_turning_singular_stops_the_run():

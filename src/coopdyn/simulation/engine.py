@@ -8,6 +8,7 @@ diagnostic while keeping the trajectory so far.
 
 from __future__ import annotations
 
+import dataclasses
 import numbers
 import time
 from typing import Callable
@@ -19,6 +20,7 @@ from coopdyn._jit import is_compiled
 from coopdyn.algorithms.constrained import STATUS_OK
 from coopdyn.dynamics import check_baumgarte, forward_dynamics
 from coopdyn.kinematics import forward_kinematics
+from coopdyn.simulation import divergence as _div
 from coopdyn.simulation import integrators as _int
 from coopdyn.simulation.diagnostics import row_diagnostics
 from coopdyn.simulation.profile import WrenchProfile
@@ -210,7 +212,8 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
                 projection=projection, baumgarte=[kp, kd],
                 controller=_controller_name(controller),
                 wall_time=time.perf_counter() - wall)
-    return _trajectory(system, run, dt, save_every, controller, profile[3], meta)
+    drift_tol = _div.DRIFT_TOLERANCE if method == "rk4" else max(_div.DRIFT_TOLERANCE, 1e3 * rtol)
+    return _trajectory(system, run, dt, save_every, controller, profile[3], meta, drift_tol)
 
 
 def _controller_name(controller) -> str | None:
@@ -411,7 +414,7 @@ def _fault_message(run, t, controller, wfun) -> str:
     return _MESSAGES[run.status].format(t=t)
 
 
-def _trajectory(system, run, dt, save_every, controller, wfun, meta) -> Trajectory:
+def _trajectory(system, run, dt, save_every, controller, wfun, meta, drift_tol) -> Trajectory:
     m = system.model
     n, na = m.n_joints, m.n_arms
     rows = run.rows
@@ -441,7 +444,7 @@ def _trajectory(system, run, dt, save_every, controller, wfun, meta) -> Trajecto
         message = f"interrupted at t = {t[-1] if T else 0.0:.6g} s"
     elif run.status != _int.OK:
         message = _fault_message(run, t[-1], controller, wfun)
-    return Trajectory(
+    traj = Trajectory(
         t=t, q=X[:, 13:13 + n], qd=X[:, 13 + n:], qdd=XD[:, 13 + n:],
         base_position=X[:, 0:3], base_quaternion=X[:, 3:7], base_twist=X[:, 7:13],
         base_acc=XD[:, 7:13], payload_pose=pose, payload_twist=twist, momentum=P,
@@ -449,3 +452,21 @@ def _trajectory(system, run, dt, save_every, controller, wfun, meta) -> Trajecto
         base_wrench=run.FB[keep] if not m.fixed_base else np.zeros((T, 6)),
         ee_wrenches=FE, internal_wrenches=internal, payload_reference=reference,
         status=status, message=message, meta=meta)
+    return _cut_at_divergence(system, traj, drift_tol)
+
+
+def _cut_at_divergence(system, traj: Trajectory, tolerance: float) -> Trajectory:
+    """``traj`` up to its last accurate row, when momentum should be conserved and is not
+    (:mod:`coopdyn.simulation.divergence`); a later fault is kept in the message."""
+    if not (len(traj) and _div.conserves_momentum(system, traj.base_wrench)):
+        return traj
+    k = _div.first_drifting_row(system, traj.momentum, traj.kinetic_energy, tolerance)
+    if k is None:
+        return traj
+    last = State(base_position=traj.base_position[k - 1], base_quaternion=traj.base_quaternion[k - 1],
+                 base_twist=traj.base_twist[k - 1], q=traj.q[k - 1], qd=traj.qd[k - 1])
+    drift = float(np.linalg.norm(traj.momentum[k, 3:] - traj.momentum[0, 3:]))
+    message = _div.drift_message(system, float(traj.t[k]), drift, last)
+    if traj.status != "ok":
+        message += f"; the run went on to t = {traj.t[-1]:.6g} s: {traj.message}"
+    return dataclasses.replace(traj.slice(slice(0, k)), status="diverged", message=message)

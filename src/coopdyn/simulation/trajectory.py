@@ -38,7 +38,8 @@ class Trajectory:
     units. payload_reference : (T, 4, 4) the controller's desired payload pose, world, m, or
     NaN where there is none.
     status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``, ``"closure"``, ``"singular"``,
-    ``"controller"``: a compiled controller returned arrays of the wrong size).
+    ``"controller"``: a compiled controller returned arrays of the wrong size; ``"diverged"``:
+    a free-floating run's momentum drifted, :mod:`coopdyn.simulation.divergence`).
     message : a one-line diagnostic when ``status != "ok"``.
     meta : free-form run information (system name, integrator, step, ...), JSON-serialisable.
     """
