@@ -259,9 +259,9 @@ def test_a_faulted_run_prints_the_diagnostic_writes_results_and_exits_3(tmp_path
            "outputs": {"files": ["npz", "summary"]}}
     r = invoke("run", write(tmp_path / "fault.yaml", doc), "--out", tmp_path / "out")
     assert r.exit_code == EXIT_FAULT, r.output
-    assert re.search(r"fault \((nan|closure|singular)\): .+ at t = ", r.stderr)
+    assert re.search(r"fault \((nan|closure|singular|diverged)\): .+ at t = ", r.stderr)
     doc = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert doc["run"]["status"] in ("nan", "closure", "singular") and doc["run"]["message"]
+    assert doc["run"]["status"] in ("nan", "closure", "singular", "diverged") and doc["run"]["message"]
 
 
 BAD = {  # file content (a change of the default scenario) → (field, words of the problem)

@@ -5,6 +5,7 @@ checked for what a broken renderer gets wrong: a valid file, a sensible size, re
 (not one colour), more than one distinct GIF frame. Kept short: few rows, few frames.
 """
 
+import dataclasses
 import subprocess
 import sys
 
@@ -14,8 +15,9 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from coopdyn.viz import animate, render_frame, save_plots
+import coopdyn as cd
 from coopdyn.viz import _geometry as geo
-from coopdyn.viz import plots
+from coopdyn.viz import animation, plots
 from coopdyn.viz._common import decimate
 from tests.viz_helpers import servicer, servicer_fixed_base, small_free_arms, synthetic_trajectory
 
@@ -151,6 +153,102 @@ def test_viz_never_imports_pyplot():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()
     assert out == "False"
+
+
+# -- what the pictures say ----------------------------------------------------------------
+def _panel(fig, title: str):
+    (ax,) = [ax for ax in fig.axes if ax.get_title("left") == title]
+    return ax
+
+
+def _texts(ax) -> str:
+    return " | ".join(t.get_text() for t in ax.texts)
+
+
+def _with_noise(traj, rows_cols, size: float):
+    """``traj`` with rounding-size noise added to internal_wrenches[:, :, rows_cols]."""
+    internal = traj.internal_wrenches.copy()
+    noise = np.random.default_rng(0).standard_normal(internal[:, :, rows_cols].shape)
+    internal[:, :, rows_cols] += size * noise
+    return dataclasses.replace(traj, internal_wrenches=internal)
+
+
+@pytest.fixture(scope="module")
+def single_arm():
+    system, traj = synthetic_trajectory(cd.examples.load("single_arm_servicer"), duration=0.4,
+                                        dt=0.01)
+    return system, _with_noise(traj, slice(None), 1e-19)     # the noise a solver leaves
+
+
+def test_single_arm_forces_show_no_internal_wrench(single_arm):
+    system, traj = single_arm
+    assert system.n_arms == 1
+    fig = plots.forces_figure(system, traj)
+    for title, note in (("internal (squeeze) force", "one arm: no internal force"),
+                        ("internal moment", "one arm: no internal moment")):
+        ax = _panel(fig, title)
+        assert note in _texts(ax)
+        assert not ax.lines and not ax.axison               # a note, not the 1e-19 noise
+    for title in ("EE force on the payload", "EE moment on the payload"):
+        ax = _panel(fig, title)                              # the time axis moves up here
+        assert ax.lines and "t (s)" in ax.get_xlabel()
+        assert all(label.get_visible() for label in ax.get_xticklabels())
+
+
+def test_rounding_level_internal_wrench_is_a_note(run):
+    system, traj = run
+    squeezed = _with_noise(traj, slice(0, 3), 1e-14)         # real squeeze, noise moment
+    fig = plots.forces_figure(system, squeezed)
+    moment = _panel(fig, "internal moment")
+    assert "rounding level only" in _texts(moment) and not moment.lines
+    force = _panel(fig, "internal (squeeze) force")          # 10-20 N: drawn
+    assert len([line for line in force.lines if line.get_label().startswith("arm")]) == 2
+    quiet = dataclasses.replace(traj, internal_wrenches=np.zeros_like(traj.internal_wrenches))
+    fig = plots.forces_figure(system, _with_noise(quiet, slice(3, 6), 1e-13))
+    force = _panel(fig, "internal (squeeze) force")
+    assert "internal force: rounding level only" in _texts(force) and not force.lines
+
+
+def test_every_column_has_a_time_axis(single_arm):
+    system, traj = single_arm
+    for make in (plots.momentum_closure_figure, plots.forces_figure, plots.base_figure):
+        fig = make(system, traj)
+        grid = np.array(fig.axes[:4]).reshape(2, 2)
+        for column in grid.T:
+            lowest = [ax for ax in column if ax.axison][-1]
+            assert "t (s)" in lowest.get_xlabel(), make.__name__
+
+
+def test_norm_is_drawn_behind_its_components(run):
+    system, traj = run
+    ax = _panel(plots.base_figure(system, traj), "base attitude change")
+    lines = {line.get_label(): line for line in ax.lines}
+    assert lines["|θ|"].get_zorder() < lines["θ$_y$"].get_zorder()
+    assert lines["|θ|"].get_linewidth() > lines["θ$_y$"].get_linewidth()
+
+
+def test_position_and_momentum_symbols_differ(run):
+    system, traj = run
+    base = plots.base_figure(system, traj)
+    momentum = plots.momentum_closure_figure(system, traj)
+    position_label = _panel(base, "base position drift").get_ylabel()
+    momentum_label = momentum.axes[0].get_ylabel()
+    assert "p(" not in position_label and "r$_b$" in position_label
+    assert "momentum" in momentum_label and "p(t)" in momentum_label
+    assert "(mm" in position_label or "(m," in position_label
+    assert "(N·s" in momentum_label
+
+
+@pytest.mark.parametrize("model", ["dual_arm_servicer", "three_arm_servicer", "fixed_dual_arm"])
+def test_animation_legend_clears_the_axes_and_titles(model):
+    system, traj = synthetic_trajectory(cd.examples.load(model), duration=0.1, dt=0.05)
+    scene = animation._scene(system, traj, np.array([0]), dpi=100)
+    renderer = scene.canvas.get_renderer()
+    (box,) = scene.fig.legends
+    legend_box = box.get_window_extent(renderer)
+    assert legend_box.y0 >= scene.ax.get_window_extent(renderer).y1
+    for heading in scene.headings:
+        assert legend_box.x0 > heading.get_window_extent(renderer).x1
 
 
 # -- helpers --------------------------------------------------------------------------------

@@ -28,6 +28,7 @@ ARM_COLOURS = ("#1f77b4", "#9467bd", "#17becf", "#8c564b", "#e377c2", "#7f7f7f")
 JOINT_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
                  "#7f7f7f", "#bcbd22", "#17becf")
 NORM_COLOUR = "#222222"
+NORM_BAND_COLOUR = "#c4c4c4"      # a vector's norm drawn behind its components
 BASE_COLOUR = "#aab4c3"
 PAYLOAD_COLOUR = "#e0a526"
 PATH_COLOUR = "#b5650d"
@@ -92,7 +93,11 @@ def new_figure(nrows: int, ncols: int, *, figsize=FIGSIZE, sharex: bool = True):
 
 
 def finish_figure(fig, axes, system, trajectory, title: str) -> Figure:
-    """Title (plus the fault message, in red, if the run ended badly), fault line, time labels."""
+    """Title (plus the fault message, in red, if the run ended badly), fault line, time labels.
+
+    The time label and tick labels go on the lowest panel of each column that has axes: a
+    column whose bottom panel is only a notice labels the panel above it instead.
+    """
     status = run_status_line(trajectory)
     text = f"{system.name} — {title}" + (f"\n{status}" if status else "")
     fig.suptitle(text, color=_end_colour(trajectory) if status else "black")
@@ -100,9 +105,11 @@ def finish_figure(fig, axes, system, trajectory, title: str) -> Figure:
     for ax in np.ravel(axes):
         if t_end is not None and ax.get_visible() and ax.axison:
             ax.axvline(t_end, color=_end_colour(trajectory), lw=1.8, zorder=5)
-    for ax in np.atleast_2d(axes)[-1]:
-        if ax.axison:
-            ax.set_xlabel(TIME_LABEL)
+    for column in np.atleast_2d(axes).T:
+        shown = [ax for ax in column if ax.get_visible() and ax.axison]
+        if shown:
+            shown[-1].set_xlabel(TIME_LABEL)
+            shown[-1].xaxis.set_tick_params(which="both", labelbottom=True)
     return fig
 
 
@@ -113,11 +120,13 @@ def save_png(fig: Figure, path: Path) -> Path:
     return Path(path)
 
 
+NOTICE_STYLE = dict(ha="center", va="center", fontsize=13, color="#666666", style="italic")
+
+
 def notice(ax, text: str) -> None:
     """Blank ``ax`` and write ``text`` in its middle (a panel with nothing to show)."""
     ax.set_axis_off()
-    ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes,
-            fontsize=13, color="#666666", style="italic", wrap=True)
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, wrap=True, **NOTICE_STYLE)
 
 
 def not_applicable(system, trajectory, title: str, text: str) -> Figure:
@@ -266,8 +275,7 @@ def plot_log(ax, t, values, *, labels=None, colours=None, **line_kw):
     positive = v[np.isfinite(v) & (v > 0.0)]
     if positive.size == 0:
         lines = plot_series(ax, t, np.nan_to_num(v), labels=labels, colours=colours, **line_kw)
-        ax.text(0.5, 0.62, "identically zero", transform=ax.transAxes, ha="center",
-                va="center", color="#666666", style="italic", fontsize=13)
+        ax.text(0.5, 0.62, "identically zero", transform=ax.transAxes, **NOTICE_STYLE)
         return lines
     low, high = np.percentile(positive, [2.0, 100.0])
     if high < 10.0 * low:
@@ -277,10 +285,12 @@ def plot_log(ax, t, values, *, labels=None, colours=None, **line_kw):
                        peaks_only=True, **line_kw)
 
 
-def legend(ax, *, inside: bool = False, **kw):
+def legend(ax, *, inside: bool = False, handles=None, labels=None, **kw):
     """A legend for ``ax`` if it has labelled artists: above its top-right corner, in one
-    row beside the left-aligned title (so it never hides data), or ``inside`` it."""
-    handles, labels = ax.get_legend_handles_labels()
+    row beside the left-aligned title (so it never hides data), or ``inside`` it.
+    ``handles`` and ``labels`` (both or neither) replace the axes' own, e.g. to reorder."""
+    if handles is None:
+        handles, labels = ax.get_legend_handles_labels()
     if not handles:
         return
     if inside:

@@ -79,6 +79,11 @@ def row_state(system, trajectory, k: int) -> cd.State:
 
 
 # -- the scene ----------------------------------------------------------------------------
+def _count(n: int, noun: str) -> str:
+    """'1 arm', '2 arms'."""
+    return f"{n} {noun}" + ("" if n == 1 else "s")
+
+
 def _eye(view) -> np.ndarray:
     """Unit vector from the scene toward the camera, world frame, for (elevation, azimuth)."""
     el, az = np.radians(view)
@@ -157,9 +162,11 @@ class _Scene:
 
     def _titles(self) -> None:
         system, traj = self.system, self.trajectory
-        self.fig.text(0.03, 0.955, system.name, fontsize=14, weight="bold", va="center")
-        self.fig.text(0.03, 0.91, f"{run_mode(system, traj)} · {system.n_arms} arms, "
-                      f"{system.n_joints} joints", fontsize=10.5, color="#555555", va="center")
+        counts = f"{_count(system.n_arms, 'arm')}, {_count(system.n_joints, 'joint')}"
+        self.headings = [       # the legend keeps to their right
+            self.fig.text(0.03, 0.955, system.name, fontsize=14, weight="bold", va="center"),
+            self.fig.text(0.03, 0.91, f"{run_mode(system, traj)} · {counts}", fontsize=10.5,
+                          color="#555555", va="center")]
         status = run_status_line(traj)
         if status:
             colour = INTERRUPT_COLOUR if traj.status == "interrupted" else FAULT_COLOUR
@@ -178,8 +185,25 @@ class _Scene:
         if self.reference is not None:
             handles.append(Line2D([], [], color=REFERENCE_COLOUR, lw=1.2, ls=(0, (4, 3)),
                                   label="reference path"))
-        self.fig.legend(handles=handles, loc="upper right", bbox_to_anchor=(0.99, 0.99),
-                        fontsize=9, frameon=True, framealpha=0.9, edgecolor="#cccccc")
+        # in the band above the 3-D axes, right of the titles, in as few rows as fit
+        renderer = self.canvas.get_renderer()
+        right = max(t.get_window_extent(renderer).x1 for t in self.headings)
+        for ncol in sorted({min(len(handles), n) for n in (3, 2, 1)}, reverse=True):
+            # matplotlib fills columns first; this order reads row by row
+            ordered = [h for c in range(ncol) for h in handles[c::ncol]]
+            box = self.fig.legend(handles=ordered, loc="upper right", ncol=ncol,
+                                  bbox_to_anchor=(0.99, 0.99), fontsize=9, frameon=True,
+                                  framealpha=0.9, edgecolor="#cccccc", columnspacing=1.2,
+                                  handlelength=1.8, borderaxespad=0.0)
+            extent = box.get_window_extent(renderer)
+            if extent.x0 > right + 8 or ncol == 1:
+                break
+            box.remove()
+        # the 3-D axes end below the legend: it never covers a pane or an axis
+        top = (extent.y0 - 6) / self.fig.bbox.height
+        left, bottom, width, height = self.ax.get_position().bounds
+        if top < bottom + height:
+            self.ax.set_position((left, bottom, width, top - bottom))
 
     def _artists(self) -> None:
         """A pool of moving artists, all ``animated`` (left out of the background)."""

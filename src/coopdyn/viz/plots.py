@@ -27,15 +27,17 @@ from scipy.spatial.transform import Rotation
 
 from coopdyn.model import PRISMATIC
 from coopdyn.viz._common import (
-    ARM_COLOURS, FAULT_COLOUR, JOINT_COLOURS, LIMIT_COLOUR, NORM_COLOUR, XYZ_COLOURS,
-    check_trajectory, finish_figure, legend, length_unit, new_figure, not_applicable, notice,
-    plot_log, plot_series, reference_rows, run_mode, save_png, style,
+    ARM_COLOURS, FAULT_COLOUR, JOINT_COLOURS, LIMIT_COLOUR, NORM_BAND_COLOUR, NORM_COLOUR,
+    XYZ_COLOURS, check_trajectory, finish_figure, legend, length_unit, new_figure, not_applicable,
+    notice, plot_log, plot_series, reference_rows, run_mode, save_png, style,
 )
 
 __all__ = ["base_figure", "forces_figure", "joints_figure", "momentum_closure_figure",
            "payload_tracking_figure", "save_plots", "torques_figure"]
 
 _XYZ = ("x", "y", "z")
+ROUNDING = 1e-9     # internal wrenches under this fraction of the EE wrenches are rounding
+ZOOM_UTILISATION = 25.0   # % of the effort limit: a lower peak zooms the utilisation panel
 _DEG = 180.0 / np.pi
 # quantity → ((factor, unit) for revolute joints, (factor, unit) for prismatic joints)
 _JOINT_UNITS = {
@@ -74,13 +76,22 @@ def _relative_attitude(R: np.ndarray) -> np.ndarray:
 
 
 def _xyz_panel(ax, t, values, *, scale=1.0, symbol: str, norm_label: str | None = None):
-    """x, y, z components (T, 3) in red, green, blue, and optionally their norm in black."""
+    """x, y, z components (T, 3) in red, green, blue, and optionally their norm as a wide
+    light grey band behind them (a component that carries the whole norm stays visible)."""
     v = np.asarray(values) * scale
-    plot_series(ax, t, v, labels=[f"{symbol}$_{c}$" for c in _XYZ], colours=XYZ_COLOURS)
     if norm_label:
-        plot_series(ax, t, _norm(v), labels=[norm_label], colours=[NORM_COLOUR], lw=1.2,
-                    ls=(0, (5, 2)))
-    legend(ax)
+        plot_series(ax, t, _norm(v), labels=[norm_label], colours=[NORM_BAND_COLOUR],
+                    lw=5.0, solid_capstyle="butt", zorder=1.5)
+    plot_series(ax, t, v, labels=[f"{symbol}$_{c}$" for c in _XYZ], colours=XYZ_COLOURS)
+    _legend_norm_last(ax)
+
+
+def _legend_norm_last(ax) -> None:
+    """The panel's legend with the components first and the norm (drawn first) last."""
+    handles, labels = ax.get_legend_handles_labels()
+    if labels and labels[0].startswith("|"):
+        handles, labels = handles[1:] + handles[:1], labels[1:] + labels[:1]
+    legend(ax, handles=handles, labels=labels)
 
 
 def _stats(values, unit: str) -> str:
@@ -166,8 +177,8 @@ def joints_figure(system, trajectory) -> Figure:
 
 # -- base ---------------------------------------------------------------------------------
 def base_figure(system, trajectory) -> Figure:
-    """Base position drift (world), attitude change (rotation vector of ``R(0)ᵀR(t)``, deg,
-    initial base axes) and base twist ``[ω; v]`` (base frame)."""
+    """Base position drift ``r_b(t) − r_b(0)`` (world), attitude change (rotation vector of
+    ``R(0)ᵀR(t)``, deg, initial base axes) and base twist ``[ω; v]`` (base frame)."""
     check_trajectory(system, trajectory)
     if system.fixed_base:
         return not_applicable(system, trajectory, "base motion",
@@ -180,8 +191,9 @@ def base_figure(system, trajectory) -> Figure:
     f_v, u_v = length_unit(v, rate=True)
     with style():
         fig, axes = new_figure(2, 2)
-        _xyz_panel(axes[0, 0], t, drift, scale=f_p, symbol="Δp", norm_label="|Δp|")
-        axes[0, 0].set(title="base position drift", ylabel=f"Δp = p(t) − p(0) ({u_p}, world)")
+        _xyz_panel(axes[0, 0], t, drift, scale=f_p, symbol="Δr", norm_label="|Δr|")
+        axes[0, 0].set(title="base position drift",
+                       ylabel=f"Δr = r$_b$(t) − r$_b$(0) ({u_p}, world, base origin)")
         _xyz_panel(axes[0, 1], t, attitude, symbol="θ", norm_label="|θ|")
         axes[0, 1].set(title="base attitude change",
                        ylabel="θ = log(R(0)ᵀR(t)) (deg, initial base axes)")
@@ -210,9 +222,11 @@ def payload_tracking_figure(system, trajectory) -> Figure:
     with style():
         fig, axes = new_figure(2, 2)
         _xyz_panel(axes[0, 0], t, e_p, symbol="e")
-        axes[0, 0].set(title="payload position error", ylabel="e = p − p_ref (mm, world, COM)")
+        axes[0, 0].set(title="payload position error",
+                       ylabel="e = r − r$_{ref}$ (mm, world, COM)")
         _xyz_panel(axes[0, 1], t, e_r, symbol="θ")
-        axes[0, 1].set(title="payload attitude error", ylabel="θ = log(R R_refᵀ) (deg, world)")
+        axes[0, 1].set(title="payload attitude error",
+                       ylabel="θ = log(R R$_{ref}^T$) (deg, world)")
         for ax, err, unit, what, symbol in (
                 (axes[1, 0], _norm(e_p), "mm", "position", "|e|"),
                 (axes[1, 1], _norm(e_r), "deg", "attitude", "|θ|")):
@@ -230,8 +244,8 @@ def _payload_motion_figure(system, trajectory) -> Figure:
     f_v, u_v = length_unit(twist[:, 3:], rate=True)
     with style():
         fig, axes = new_figure(2, 2)
-        _xyz_panel(axes[0, 0], t, position, symbol="p")
-        axes[0, 0].set(title="payload COM position", ylabel="p (m, world)")
+        _xyz_panel(axes[0, 0], t, position, symbol="r")
+        axes[0, 0].set(title="payload COM position", ylabel="r (m, world, COM)")
         _xyz_panel(axes[0, 1], t, _relative_attitude(pose[:, :3, :3]), symbol="θ",
                    norm_label="|θ|")
         axes[0, 1].set(title="payload attitude change",
@@ -270,9 +284,9 @@ def momentum_closure_figure(system, trajectory) -> Figure:
             drift = _norm(part)
             plot_log(ax, t, drift, labels=[f"max {np.nanmax(drift, initial=0.0):.3g} {unit}"],
                      colours=[NORM_COLOUR])
+            about = ", about the world origin" if sym == "L" else ""
             ax.set(title=f"{what} {word}{suffix}",
-                   ylabel=f"|{sym}(t) − {sym}(0)| ({unit}"
-                          + (", about the world origin)" if sym == "L" else ")"))
+                   ylabel=f"{what}\n|{sym}(t) − {sym}(0)| ({unit}{about})")
             legend(ax)
         _closure_panel(axes[1, 0], system, trajectory)
         plot_series(axes[1, 1], t, trajectory.kinetic_energy, colours=[NORM_COLOUR],
@@ -285,7 +299,8 @@ def _closure_panel(ax, system, trajectory) -> None:
     """Largest closure error over arms (log): position (m), orientation (rad), overall."""
     ax.set_title("grasp closure error")
     if not system.has_payload or system.n_arms < 2:
-        notice(ax, "no closed chain: nothing to close")
+        why = "no payload" if not system.has_payload else "one arm"
+        notice(ax, f"{why}: no closed chain, nothing to close")
         return
     ce = np.abs(trajectory.closure_error)
     t = trajectory.t
@@ -310,8 +325,36 @@ def _squeeze_directions(system, trajectory):
     return u, length > 1e-9
 
 
+def _peak(values) -> float | None:
+    """Largest finite |value|, None without a finite value."""
+    v = np.abs(np.asarray(values, float))
+    v = v[np.isfinite(v)]
+    return float(v.max()) if v.size else None
+
+
+def _internal_note(system, what: str, magnitude, unit: str, scale: float) -> str:
+    """Why an internal-wrench panel shows no curve ('' when it should show one).
+
+    One arm has no internal wrench at all (one grasp cannot squeeze anything). With several
+    arms, an internal ``what`` whose peak is at most ``ROUNDING`` × ``scale`` (the largest
+    end-effector wrench component, at least 1) is floating-point rounding, not a load.
+    """
+    if system.n_arms < 2:
+        return f"one arm: no internal {what}"
+    peak = _peak(magnitude)
+    if peak is None or peak > ROUNDING * scale:
+        return ""
+    if peak == 0.0:
+        return f"internal {what}: zero throughout"
+    exponent = int(round(np.log10(ROUNDING)))
+    return (f"internal {what}: rounding level only\n(max {peak:.1e} {unit}, under "
+            f"$10^{{{exponent}}}$ × the end-effector wrench)")
+
+
 def forces_figure(system, trajectory) -> Figure:
-    """End-effector force and moment norms per arm, and the internal (squeeze) force."""
+    """End-effector force and moment norms per arm, and the internal (squeeze) force and
+    internal moment; an internal panel that would show only rounding (or, for one arm,
+    nothing at all) says so instead of drawing it."""
     check_trajectory(system, trajectory)
     if not system.has_payload:
         return not_applicable(system, trajectory, "end-effector forces",
@@ -322,27 +365,32 @@ def forces_figure(system, trajectory) -> Figure:
     u, along = _squeeze_directions(system, trajectory)
     squeeze = np.where(along[None, :], np.einsum("tmi,tmi->tm", internal[:, :, 3:], u),
                        _norm(internal[:, :, 3:]))
+    scale = max(1.0, _peak(ee) or 0.0)
     with style():
         fig, axes = new_figure(2, 2)
         panels = (
-            (axes[0, 0], _norm(ee[:, :, 3:]), "EE force on the payload", "|f| (N)"),
+            (axes[0, 0], _norm(ee[:, :, 3:]), "EE force on the payload", "|f| (N)", ""),
             (axes[0, 1], _norm(ee[:, :, :3]), "EE moment on the payload",
-             "|n| about the EE origin (N·m)"),
+             "|n| about the EE origin (N·m)", ""),
             (axes[1, 0], squeeze, "internal (squeeze) force",
-             "f_int toward payload COM (N, + squeezes)"),
-            (axes[1, 1], _norm(internal[:, :, :3]), "internal moment", "|n_int| (N·m)"),
+             "f$_{int}$ toward payload COM (N, + squeezes)",
+             _internal_note(system, "force", _norm(internal[:, :, 3:]), "N", scale)),
+            (axes[1, 1], _norm(internal[:, :, :3]), "internal moment", "|n$_{int}$| (N·m)",
+             _internal_note(system, "moment", _norm(internal[:, :, :3]), "N·m", scale)),
         )
         widths = np.linspace(2.8, 1.5, system.n_arms) if system.n_arms > 1 else [1.6]
-        for ax, values, title, ylabel in panels:
+        for ax, values, title, ylabel, note in panels:
+            ax.set_title(title)
+            if note:
+                notice(ax, note)
+                continue
             for j, name in enumerate(names):   # thinner on top: equal and opposite arms show
                 plot_series(ax, t, values[:, j], labels=[name],
                             colours=[ARM_COLOURS[j % len(ARM_COLOURS)]], lw=widths[j])
-            ax.set(title=title, ylabel=ylabel)
+            ax.set_ylabel(ylabel)
             legend(ax)
-        axes[1, 0].axhline(0.0, color="#777777", lw=0.9)
-        n_int = _norm(internal[:, :, :3])
-        if n_int.size and np.nanmax(n_int) <= 1e-9 * max(1.0, float(np.nanmax(np.abs(ee)))):
-            axes[1, 1].set_title("internal moment: rounding only")
+        if axes[1, 0].axison:
+            axes[1, 0].axhline(0.0, color="#777777", lw=0.9)
         return finish_figure(fig, axes, system, trajectory,
                              "end-effector wrenches [n; f] (world frame)")
 
@@ -350,7 +398,7 @@ def forces_figure(system, trajectory) -> Figure:
 # -- torques ------------------------------------------------------------------------------
 def torques_figure(system, trajectory) -> Figure:
     """Joint torques per arm with finite effort limits dashed (top), and the fraction of
-    the limit used (bottom, %)."""
+    the limit used (bottom, %; zoomed in when far from every limit)."""
     check_trajectory(system, trajectory)
     t = trajectory.t
     limits = np.asarray(system.model.bodies["effort_limit"], float)
@@ -393,7 +441,8 @@ def _effort_limits(ax, tau, limit, names, unit: str) -> None:
 
 
 def _utilisation_panel(ax, t, tau, limit) -> None:
-    """|τ| / τ_max in % for the joints with a finite effort limit; a 100 % line."""
+    """|τ| / τ_max in % for the joints with a finite effort limit, with a 100 % line; a run
+    that stays under ``ZOOM_UTILISATION`` % is zoomed onto its curves and says so instead."""
     finite = np.isfinite(limit)
     if not finite.any():
         notice(ax, "no effort limits in the model")
@@ -401,9 +450,16 @@ def _utilisation_panel(ax, t, tau, limit) -> None:
     idx = np.flatnonzero(finite)
     used = 100.0 * np.abs(tau[:, finite]) / limit[finite]
     plot_series(ax, t, used, colours=[JOINT_COLOURS[i % len(JOINT_COLOURS)] for i in idx])
-    ax.axhline(100.0, color=FAULT_COLOUR, lw=1.4, ls="--")
-    ax.set_ylim(0.0, max(110.0, 1.05 * float(np.nanmax(used, initial=0.0))))
+    peak = _peak(used) or 0.0
     ax.set_ylabel("effort used (% of limit)")
+    if 0.0 < peak < ZOOM_UTILISATION:        # far from every limit: zoom onto the curves
+        ax.set_ylim(0.0, 1.15 * peak)
+        ax.text(0.995, 0.985, f"peak {peak:.2g} % — the 100 % limit is off scale",
+                transform=ax.transAxes, ha="right", va="top", fontsize=9.5,
+                color=LIMIT_COLOUR)
+        return
+    ax.axhline(100.0, color=FAULT_COLOUR, lw=1.4, ls="--")
+    ax.set_ylim(0.0, max(110.0, 1.05 * peak))
 
 
 # -- all plots ----------------------------------------------------------------------------
