@@ -13,6 +13,7 @@ Exit codes:
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 import traceback
@@ -36,15 +37,36 @@ app = typer.Typer(name="coopdyn", add_completion=False, no_args_is_help=True,
                          "faulted, 130 interrupted.")
 
 DebugOption = Annotated[bool, typer.Option("--debug", help="Show the full traceback of an error.")]
-_state = {"debug": False}
+_state: dict = {"debug": False, "written": []}   # written: the files of this run so far
+_WIDE = 100_000   # the width off a terminal (pipes, CI logs): lines are never wrapped
+
+
+def _console(err: bool) -> Console:
+    """Text lines are never wrapped by us (soft wrap); tables fit a terminal's width."""
+    console = Console(stderr=err, highlight=False, soft_wrap=True)
+    if not console.is_terminal:
+        console.width = _WIDE
+    return console
 
 
 def stdout() -> Console:
-    return Console(highlight=False)
+    return _console(False)
 
 
 def stderr() -> Console:
-    return Console(stderr=True, highlight=False)
+    return _console(True)
+
+
+def show(console: Console, *renderables) -> None:
+    """Print tables and reports: fitted to a terminal; off one, without the trailing
+    spaces Rich pads table rows with."""
+    if console.is_terminal:
+        console.print(*renderables, soft_wrap=False)
+        return
+    with console.capture() as captured:
+        console.print(*renderables)
+    lines = [line.rstrip() for line in captured.get().splitlines()]
+    console.file.write("".join(line + "\n" for line in lines))
 
 
 @contextmanager
@@ -60,7 +82,7 @@ def compile_notice(console: Console) -> Iterator[None]:
                 self.told = True
                 console.print("compiling kernels on first use (a minute or two, once; "
                               "`coopdyn compile` does it ahead of time)", style="dim",
-                              markup=False, soft_wrap=True)
+                              markup=False)
 
         def on_end(self, ev) -> None:
             pass
@@ -84,13 +106,19 @@ def guarded(debug: bool) -> Iterator[None]:
         where = f"{err.filename}: " if err.filename else ""
         _fail(f"{where}{err.strerror or err}", EXIT_INPUT, debug)
     except KeyboardInterrupt:
-        _fail("interrupted; the files written so far are complete", EXIT_INTERRUPTED, debug)
+        _fail(_interrupted(), EXIT_INTERRUPTED, debug)
     except SystemError as err:   # Ctrl-C inside a compiled kernel surfaces as a SystemError
         if not isinstance(err.__context__, KeyboardInterrupt):
             _fail(f"internal error: SystemError: {err}", EXIT_INTERNAL, debug)
-        _fail("interrupted; the files written so far are complete", EXIT_INTERRUPTED, debug)
+        _fail(_interrupted(), EXIT_INTERRUPTED, debug)
     except Exception as err:  # noqa: BLE001 - the last resort: one line, no traceback
         _fail(f"internal error: {type(err).__name__}: {err}", EXIT_INTERNAL, debug)
+
+
+def _interrupted() -> str:
+    if not _state["written"]:
+        return "interrupted before any file was written"
+    return "interrupted; the files written so far are complete"
 
 
 def _fail(line: str, code: int, debug: bool, more=()) -> None:
@@ -101,8 +129,7 @@ def _fail(line: str, code: int, debug: bool, more=()) -> None:
         for extra in more:
             err.print(f"  also: {extra.line()}", markup=False)
     hint = " (--debug shows the traceback)" if code == EXIT_INTERNAL and not debug else ""
-    err.print(f"error: {' '.join(line.split())}{hint}", markup=False, style="bold red",
-              soft_wrap=True)
+    err.print(f"error: {' '.join(line.split())}{hint}", markup=False, style="bold red")
     raise typer.Exit(code)
 
 
@@ -118,6 +145,7 @@ def _root(debug: DebugOption = False,
           version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
                                                 help="Print the version and exit.")] = False):
     _state["debug"] = debug
+    _state["written"] = []
 
 
 # -- run ---------------------------------------------------------------------------------
@@ -136,7 +164,7 @@ def run(scenario: Annotated[Optional[str], typer.Argument(
             help="Scenario file, or the name of an embedded scenario (coopdyn info lists "
                  "them). Default: the dual-arm free-floating servicer transfer.",
             show_default=False)] = None,
-        out: Annotated[Optional[Path], typer.Option(
+        out: Annotated[Optional[str], typer.Option(
             "--out", "-o", help="Results folder [default: ./results/<scenario name>/].",
             show_default=False)] = None,
         duration: Annotated[Optional[float], typer.Option(
@@ -148,26 +176,66 @@ def run(scenario: Annotated[Optional[str], typer.Argument(
     with guarded(debug), compile_notice(stderr()):
         from coopdyn.cli.run import simulate_scenario, write_results
         from coopdyn.cli.scenario import load_scenario
-        from coopdyn.cli.summary import status_line, table
+        from coopdyn.cli.summary import status_line, system_line, table
 
         s = load_scenario(scenario, duration=duration)
-        folder = out if out is not None else Path("results") / s.name
+        folder = results_folder(out, s)
         err = stderr()
-        err.print(f"{s.title}: {s.system!r}, {s.base_mode}, {s.duration:g} s", markup=False)
+        err.print(f"{s.title}: {system_line(s.system)}, {s.base_mode}, {s.duration:g} s",
+                  markup=False)
+        for warning in s.warnings:
+            err.print(f"warning: {warning}", style="yellow", markup=False)
         live = progress and err.is_terminal
         with _progress_bar(s.duration, live) as report:
             traj = simulate_scenario(s, report)
         with err.status(f"writing {folder}/") if live else nullcontext():
-            result = write_results(s, traj, folder)
+            result = write_results(s, traj, folder, _state["written"])
         console = stdout()
-        console.print(table(result.summary))
-        console.print(status_line(result.summary), markup=False, soft_wrap=True)
-        console.print(f"results: {folder}/ ({', '.join(p.name for p in result.files)})",
-                      markup=False, soft_wrap=True)
-        _end_of_run(result.trajectory)
+        show(console, table(result.summary))
+        console.print(status_line(result.summary), markup=False)
+        console.print(results_line(result), markup=False)
+        if result.removed:
+            n = len(result.removed)
+            console.print(f"removed {n} stale output{'s' if n > 1 else ''} of an earlier run: "
+                          f"{', '.join(result.removed)}", markup=False)
+        _end_of_run(result)
 
 
-def _end_of_run(traj) -> None:
+def results_folder(out: str | None, s) -> Path:
+    """The ``--out`` folder (default ``results/<name>``), checked and created before the run
+    (not created when the scenario writes no file)."""
+    from coopdyn.model.errors import ModelError
+
+    if out is not None and not out.strip():
+        raise ModelError("empty path", field="--out")
+    folder = Path(out).expanduser() if out is not None else Path("results") / s.name
+    if folder.exists() and not folder.is_dir():
+        raise ModelError(f"{folder} is a file, not a directory", field="--out")
+    if not s.spec.outputs.files:
+        return folder
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ModelError(f"cannot create {folder}: {err.strerror or err}", field="--out") from None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ModelError(f"cannot write into {folder}: permission denied", field="--out")
+    return folder
+
+
+def results_line(result) -> str:
+    """Where the files are and which they are."""
+    if not result.files:
+        why = "" if result.scenario.spec.outputs.files else " (outputs.files is empty)"
+        return f"results: no file written{why}"
+    return f"results: {result.out_dir}/ ({', '.join(p.name for p in result.files)})"
+
+
+def _end_of_run(result) -> None:
+    traj = result.trajectory
+    if result.interrupted:
+        stderr().print("interrupted while writing the results; summary.json lists the files "
+                       "written", style="bold yellow", markup=False)
+        raise typer.Exit(EXIT_INTERRUPTED)
     if traj.status == "interrupted":
         stderr().print(f"interrupted: {traj.message}; the results so far are written",
                        style="bold yellow", markup=False)
@@ -179,18 +247,22 @@ def _end_of_run(traj) -> None:
 
 # -- check -------------------------------------------------------------------------------
 @app.command()
-def check(file: Annotated[Path, typer.Argument(help="A model or scenario file (YAML or JSON).",
-                                               show_default=False)],
+def check(file: Annotated[str, typer.Argument(
+              help="A model or scenario file (YAML or JSON), or the name of a shipped "
+                   "scenario or example model (coopdyn info lists them).",
+              show_default=False)],
           debug: DebugOption = False) -> None:
     """Validate a model or scenario file and summarise it (exit 2 on any problem)."""
     with guarded(debug), compile_notice(stderr()):
         from coopdyn.cli.check import check_file, render
 
         report = check_file(file)
-        stdout().print(render(report))
+        console = stdout()
+        show(console, render(report))
         if report.problem is not None:
             raise report.problem
-        stdout().print(f"ok: {file} is a valid {report.kind}", style="bold green", markup=False)
+        console.print(f"ok: {report.path} is a valid {report.kind}", style="bold green",
+                      markup=False)
 
 
 # -- compile -----------------------------------------------------------------------------
@@ -208,7 +280,7 @@ def compile_(jobs: Annotated[Optional[int], typer.Option(
             timings = compile_kernels(jobs)
         parts = ", ".join(f"{name} {seconds:.1f} s" for name, seconds in timings)
         stdout().print(f"kernels cached in {time.perf_counter() - start:.1f} s ({parts})",
-                       markup=False, soft_wrap=True)
+                       markup=False)
 
 
 # -- info --------------------------------------------------------------------------------
@@ -221,20 +293,20 @@ def info(debug: DebugOption = False) -> None:
 
         console = stdout()
         console.print(f"coopdyn {cd.__version__} (Python {sys.version.split()[0]}) at "
-                      f"{Path(cd.__file__).parent}", markup=False, soft_wrap=True)
+                      f"{Path(cd.__file__).parent}", markup=False)
         _listing(console, "example models", cd.examples.directory(), cd.examples.names())
         _listing(console, "example scenarios", scenarios.directory(), scenarios.names(),
                  default=scenarios.DEFAULT)
         console.print("run one: coopdyn run <scenario name or file>; check a file: coopdyn "
-                      "check <file>; the scenario schema: docs/scenarios.md", markup=False,
-                      soft_wrap=True)
+                      "check <file or name>; the scenario schema: docs/scenarios.md",
+                      markup=False)
 
 
 def _listing(console: Console, what: str, folder: Path, names, default: str | None = None):
     """The files of ``folder`` by name, each with its title (or model name)."""
     from coopdyn.model.schema import read_document
 
-    console.print(f"{what} in {folder}/", markup=False, soft_wrap=True, style="bold")
+    console.print(f"{what} in {folder}/", markup=False, style="bold")
     t = Table(show_header=False, box=None, padding=(0, 1, 0, 2))
     t.add_column("name", no_wrap=True)
     t.add_column("title", style="dim")
@@ -242,15 +314,19 @@ def _listing(console: Console, what: str, folder: Path, names, default: str | No
         doc = read_document(folder / f"{name}.yaml")
         t.add_row(name + (" (default)" if name == default else ""),
                   str(doc.get("title") or doc.get("name") or ""))
-    console.print(t)
+    show(console, t)
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``coopdyn`` command: returns the exit code."""
+    """Entry point of the ``coopdyn`` command: returns the exit code (130 and one line
+    ``interrupted`` on a Ctrl-C that no command caught, e.g. while options are read)."""
     try:
         app(args=argv, prog_name="coopdyn")
     except SystemExit as exit_:
         return exit_.code if isinstance(exit_.code, int) else (0 if exit_.code is None else 1)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     return EXIT_OK
 
 

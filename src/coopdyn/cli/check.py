@@ -22,9 +22,10 @@ from coopdyn.cli import schema
 from coopdyn.cli.joints import arm_values
 from coopdyn.cli.run import arm_masses
 from coopdyn.cli.scenario import (
-    Closure, Scenario, build_scenario, close_grasps, closure_error, is_scenario,
-    load_system_field,
+    Closure, Scenario, build_scenario, close_grasps, closure_blame, closure_error, home_field,
+    is_scenario, load_system_field, shipped_path,
 )
+from coopdyn.cli.summary import system_line
 from coopdyn.model import PRISMATIC
 from coopdyn.model.description import UrdfArm
 from coopdyn.model.errors import ModelError
@@ -45,26 +46,30 @@ class Report:
     problem: ModelError | None = None
 
 
-def check_file(path: str | Path) -> Report:
-    """Check a model or scenario file. A file that cannot be read or validated at all
-    raises :class:`ModelError`; later problems (grasps that do not close, a scenario
-    that does not fit its system) are returned in :attr:`Report.problem`."""
-    path = Path(path)
+def check_file(ref: str | Path) -> Report:
+    """Check a model or scenario file (or a shipped scenario or model, by name). A file
+    that cannot be read or validated at all raises :class:`ModelError`; later problems
+    (grasps that do not close, a scenario that does not fit its system) are returned in
+    :attr:`Report.problem`."""
+    path = shipped_path(ref, "model or scenario file", models=True) or Path(ref)
     document = read_document(path)
     if is_scenario(document):
         return _check_scenario(document, path)
     system = cd.System.from_dict(document, source=str(path), base_dir=path.parent)
-    return _closed_report(path, "model", system, cd.State.at_rest(system), "home")
+    return _closed_report(path, "model", system, cd.State.at_rest(system),
+                          (None, home_field(system)))
 
 
-def _closed_report(path, kind, system, state, field) -> Report:
+def _closed_report(path, kind, system, state, blame) -> Report:
+    """The report with the grasps closed; ``blame``: the ``(file, field)`` a failure names."""
     if not _has_loop(system):
         return Report(path, kind, system, state, None)
     try:
-        closed, closure = close_grasps(system, state, field)
+        closed, closure = close_grasps(system, state, blame[1])
     except ModelError as err:
         closure = Closure(before=closure_error(system, state), after=float("nan"))
-        return Report(path, kind, system, state, closure, None, err.located(source=str(path)))
+        problem = err.located(source=blame[0] or str(path))
+        return Report(path, kind, system, state, closure, None, problem)
     return Report(path, kind, system, closed, closure)
 
 
@@ -78,7 +83,7 @@ def _check_scenario(document: dict, path: Path) -> Report:
         except ModelError:
             raise err from None
         report = _closed_report(path, "scenario", system, _start(system, spec),
-                                "initial.joints")
+                                closure_blame(spec, system))
         return Report(path, "scenario", system, report.state, report.closure, None, err)
     return Report(path, "scenario", scenario.system, scenario.state,
                   scenario.closure if _has_loop(scenario.system) else None, scenario)
@@ -223,13 +228,14 @@ def warnings(system: cd.System, state: cd.State) -> list[str]:
 def render(report: Report) -> Group:
     """The check report as Rich renderables."""
     system = report.system
-    head = Text(f"{report.path}: {system!r}", style="bold")
+    head = Text(f"{report.path}: {system_line(system)}", style="bold")
     g = np.asarray(system.model.gravity)
     parts = [head, Text(f"gravity {g.tolist()} m/s²" if np.any(g) else "no gravity"),
              arms_table(system, report.state), joints_table(system, report.state)]
     parts += [Text(line) for line in masses_lines(system)]
     parts.append(closure_line(report))
-    parts += [Text(f"warning: {w}", style="yellow") for w in warnings(system, report.state)]
+    notes = warnings(system, report.state) + list(getattr(report.scenario, "warnings", ()))
+    parts += [Text(f"warning: {w}", style="yellow") for w in notes]
     if report.scenario is not None:
         parts += [Text(line) for line in scenario_lines(report.scenario)]
     return Group(*parts)

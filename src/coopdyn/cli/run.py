@@ -9,6 +9,10 @@ Files (each written atomically, so a reader never sees half a file):
 
 A faulted or interrupted run writes the same files for the part that was computed. The
 plots and the animation are drawn in two processes when the machine has two cores or more.
+Ctrl-C while the files are written stops after the file being written; ``summary.json``
+is written again last and lists the files the folder holds. Files of an earlier run that
+this run did not write (by coopdyn's own file names, :data:`OWNED`) are removed; other
+files are never touched.
 """
 
 from __future__ import annotations
@@ -25,11 +29,15 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 import coopdyn as cd
-from coopdyn.cli.scenario import Scenario
+from coopdyn.cli.scenario import Scenario, scenario_settings
 from coopdyn.cli.summary import Summary, summarize
 from coopdyn.io.atomic import atomic_write_text
 
 GIF_NAME = "animation.gif"
+DATA_NAMES = {"npz": "trajectory.npz", "csv": "trajectory.csv", "summary": "summary.json"}
+PLOT_NAMES = ("joints.png", "base.png", "payload_tracking.png", "momentum_closure.png",
+              "forces.png", "torques.png")           # what coopdyn.viz.save_plots may write
+OWNED = (*DATA_NAMES.values(), *PLOT_NAMES, GIF_NAME)  # the file names a run owns
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +49,8 @@ class RunResult:
     summary: Summary
     out_dir: Path
     files: tuple[Path, ...]
+    removed: tuple[str, ...] = ()       # stale files of an earlier run, removed
+    interrupted: bool = False           # Ctrl-C while writing: the later files were skipped
 
 
 def simulate_scenario(scenario: Scenario, progress: Callable[[float], None] | None = None
@@ -93,42 +103,69 @@ def run_scenario(scenario: Scenario, out_dir: str | Path,
     return write_results(scenario, traj, out_dir)
 
 
-def write_results(scenario: Scenario, traj: cd.Trajectory, out_dir: str | Path) -> RunResult:
+def write_results(scenario: Scenario, traj: cd.Trajectory, out_dir: str | Path,
+                  written: list[Path] | None = None) -> RunResult:
     """Write the files the scenario asks for (``outputs.files``) into ``out_dir``.
 
-    The data files and ``summary.json`` come first, the pictures last (``summary.json`` is
-    then rewritten to list them). Ctrl-C takes effect between two files.
+    The data files and ``summary.json`` come first, the pictures last; ``summary.json`` is
+    rewritten at the end when the list of files changed. Ctrl-C takes effect between two
+    files: the rest are skipped. ``written`` (if given) receives each path as it is written.
     """
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     wanted = set(scenario.spec.outputs.files)
     summary = summarize(scenario, traj)
-    files: list[Path] = []
-    with deferred_interrupt() as check:
-        for name, write in _data_files(scenario, traj, summary, wanted):
-            write(out / name, files + [out / name])
-            files.append(out / name)
-            check()
-        pictures = _pictures(scenario, traj, out, wanted)
-        check()
-        files += pictures
-        if pictures and "summary" in wanted:
-            write_summary(out / "summary.json", scenario, summary, files)
+    files: list[Path] = [] if written is None else written
+    stopped = False
+    if wanted:
+        out.mkdir(parents=True, exist_ok=True)
+    try:
+        with deferred_interrupt() as check:
+            for write in _writers(scenario, traj, summary, out, wanted):
+                files += write(files)
+                try:
+                    check()
+                except KeyboardInterrupt:
+                    stopped = True
+                    break
+    finally:
+        summary_json = out / DATA_NAMES["summary"]
+        if summary_json in files and files[-1] != summary_json:   # list the pictures too
+            write_summary(summary_json, scenario, summary, files)
+        removed = remove_stale(out, files) if wanted else ()
     return RunResult(scenario=scenario, trajectory=traj, summary=summary, out_dir=out,
-                     files=tuple(files))
+                     files=tuple(files), removed=removed, interrupted=stopped)
 
 
-def _data_files(scenario, traj, summary, wanted):
-    """``(file name, write(path, files so far))`` of the wanted data files, in order."""
+def _writers(scenario, traj, summary, out: Path, wanted: set) -> list[Callable]:
+    """``write(files so far) -> [paths written]`` per step: the data files, then the pictures."""
     system = scenario.system
-    table = {
-        "npz": ("trajectory.npz", lambda path, files: traj.save(path)),
-        "csv": ("trajectory.csv", lambda path, files: traj.to_csv(
-            path, joint_names=system.joint_names, arm_names=system.arm_names)),
-        "summary": ("summary.json", lambda path, files: write_summary(path, scenario, summary,
-                                                                      files)),
+    save = {
+        "npz": lambda path, files: traj.save(path),
+        "csv": lambda path, files: traj.to_csv(path, joint_names=system.joint_names,
+                                               arm_names=system.arm_names),
+        "summary": lambda path, files: write_summary(path, scenario, summary, files),
     }
-    return [table[key] for key in ("npz", "csv", "summary") if key in wanted]
+
+    def data_file(key: str) -> Callable[[list[Path]], list[Path]]:
+        def write(files: list[Path]) -> list[Path]:
+            path = out / DATA_NAMES[key]
+            save[key](path, files + [path])
+            return [path]
+        return write
+
+    steps = [data_file(key) for key in DATA_NAMES if key in wanted]
+    if wanted & {"plots", "gif"}:
+        steps.append(lambda files: _pictures(scenario, traj, out, wanted))
+    return steps
+
+
+def remove_stale(out: Path, files: list[Path]) -> tuple[str, ...]:
+    """Remove the files named in :data:`OWNED` that are in ``out`` but not in ``files``."""
+    keep = {p.name for p in files}
+    stale = tuple(name for name in OWNED if name not in keep and (out / name).is_file())
+    for name in stale:
+        (out / name).unlink()
+    return stale
 
 
 # -- pictures ------------------------------------------------------------------------------
@@ -221,12 +258,13 @@ def arm_masses(system: cd.System) -> dict[str, float]:
 def write_summary(path: Path, scenario: Scenario, summary: Summary, files: list[Path]) -> None:
     """``summary.json``: coopdyn version, scenario, system, run facts, metrics, files."""
     doc = {"coopdyn": cd.__version__,
-           "scenario": {"name": scenario.name, "title": scenario.title, "file": scenario.source},
+           "scenario": {"name": scenario.name, "title": scenario.title, "file": scenario.source,
+                        "settings": scenario_settings(scenario)},
            "system": system_facts(scenario.system), **summary.as_dict(),
            "files": [p.name for p in files]}
     atomic_write_text(path, json.dumps(doc, indent=2, ensure_ascii=False) + "\n")
 
 
-__all__ = ["GIF_NAME", "RunResult", "arm_masses", "deferred_interrupt", "run_scenario",
-           "run_side_by_side", "simulate_scenario", "system_facts", "write_results",
-           "write_summary"]
+__all__ = ["DATA_NAMES", "GIF_NAME", "OWNED", "PLOT_NAMES", "RunResult", "arm_masses",
+           "deferred_interrupt", "remove_stale", "run_scenario", "run_side_by_side",
+           "simulate_scenario", "system_facts", "write_results", "write_summary"]

@@ -61,6 +61,7 @@ class Scenario:
     base_wrench: cd.WrenchProfile | None
     closure: Closure
     settings: dict[str, Any]
+    warnings: tuple[str, ...] = ()
 
     @property
     def duration(self) -> float:
@@ -72,13 +73,26 @@ def scenario_path(ref: str | Path | None) -> Path:
     """The file of a scenario: a path, an embedded scenario's name, or None for the default."""
     if ref is None:
         return scenarios.path(scenarios.DEFAULT)
-    path = Path(ref).expanduser()
+    path = shipped_path(ref, "scenario file")
+    if path is None:
+        raise ModelError(f"no such scenario file or embedded scenario (embedded: "
+                         f"{', '.join(scenarios.names())})", source=str(ref))
+    return path
+
+
+def shipped_path(ref: str | Path, what: str, models: bool = False) -> Path | None:
+    """``ref`` as a file: a path, else the name of a shipped scenario (or, with
+    ``models``, of an example model); None when it is neither, ModelError for a directory."""
+    path, name = Path(ref).expanduser(), str(ref)
     if path.is_file():
         return path
-    if path.suffix == "" and str(ref) in scenarios.names():
-        return scenarios.path(str(ref))
-    raise ModelError(f"no such scenario file or embedded scenario (embedded: "
-                     f"{', '.join(scenarios.names())})", source=str(ref))
+    if not path.suffix and name in scenarios.names():
+        return scenarios.path(name)
+    if models and not path.suffix and name in cd.examples.names():
+        return cd.examples.path(name)
+    if path.is_dir():
+        raise ModelError(f"is a directory, not a {what}", source=name)
+    return path if path.exists() else None
 
 
 _SCENARIO_KEYS = {"system", "initial", "controller", "simulation", "outputs"}
@@ -103,18 +117,29 @@ def build_scenario(document: dict, path: Path, *, duration: float | None = None)
         raise ModelError("is a model file, not a scenario: name it in a scenario's system: "
                          "field (coopdyn check validates it)", source=source)
     spec = schema.parse_scenario(document, source=source)
-    if duration is not None:
-        spec = _override_duration(spec, duration, source)
+    warnings = path_warnings(spec)     # against the file's own duration
     try:
-        return _build(spec, path)
+        if duration is not None:
+            spec = _override_duration(spec, duration)
+        return dataclasses.replace(_build(spec, path), warnings=warnings)
     except ModelError as err:
         raise err.located(source=err.source or source) from None
 
 
-def _override_duration(spec, duration: float, source: str):
+def path_warnings(spec: schema.ScenarioFile) -> tuple[str, ...]:
+    """A waypoint after the end of the run: the path is cut short (not an error)."""
+    path, end = getattr(spec.controller, "path", None), spec.simulation.duration
+    late = [k for k, w in enumerate(path.waypoints) if w.t > end] if path else []
+    if not late:
+        return ()
+    return (f"controller.path.waypoints[{late[0]}]: t = {path.waypoints[late[0]].t:g} s is "
+            f"after the end of the run ({end:g} s); the path is cut short",)
+
+
+def _override_duration(spec, duration: float):
     if not (np.isfinite(duration) and duration > 0):
         raise ModelError(f"must be a positive number of seconds, got {duration:g}",
-                         field="--duration", source=source)
+                         field="--duration")
     schema.whole_steps(duration, spec.simulation.dt, "--duration")
     simulation = spec.simulation.model_copy(update={"duration": float(duration)})
     return spec.model_copy(update={"simulation": simulation})
@@ -125,7 +150,7 @@ def _build(spec: schema.ScenarioFile, path: Path) -> Scenario:
     mode = _base_mode(spec.base.mode, system)
     if mode == "fixed" and not system.fixed_base:
         system = _held_base(system)
-    state, closure = initial_state(spec.initial, system)
+    state, closure = initial_state(spec.initial, system, closure_blame(spec, system))
     controller = build_controller(spec.controller, spec.base, system, state, mode)
     wrench = _wrench_profile(spec.base.wrench)
     return Scenario(name=spec.name or path.stem, title=spec.title or spec.name or path.stem,
@@ -149,7 +174,8 @@ def load_system_field(value: str | dict, scenario_file: Path) -> cd.System:
     if Path(value).suffix.lower() in MODEL_SUFFIXES:
         model = (scenario_file.parent / Path(value).expanduser()).resolve()
         if not model.is_file():
-            raise ModelError(f"no such model file: {model}", field="system")
+            kind = "is a directory, not a model file" if model.is_dir() else "no such model file"
+            raise ModelError(f"{kind}: {model}", field="system")
         return cd.load_system(model)
     if value not in cd.examples.names():
         raise ModelError(f"no example system {value!r} (examples: "
@@ -182,8 +208,28 @@ def _base_pose(base: schema.InitialBase) -> tuple[np.ndarray, np.ndarray]:
     return np.array(base.position, float), quat
 
 
-def initial_state(initial: schema.Initial, system: cd.System) -> tuple[cd.State, Closure]:
-    """The closed initial state with consistent rates, and how the closure went."""
+def closure_blame(spec: schema.ScenarioFile, system: cd.System) -> tuple[str | None, str]:
+    """``(file, field)`` to name when the grasps do not close at the start: the scenario's
+    ``initial.joints`` if it gives them, else the model's ``home`` (``payload.grasps``
+    when the model has no home); file None: the scenario file."""
+    if "joints" in spec.initial.model_fields_set:
+        return None, "initial.joints"
+    if isinstance(spec.system, dict):
+        return None, f"system.{home_field(system)}"
+    return system.source, home_field(system)
+
+
+def home_field(system: cd.System) -> str:
+    """The model field that sets the start when grasps do not close there: ``home``, or
+    ``payload.grasps`` for a model without one."""
+    return "home" if system.description.home else "payload.grasps"
+
+
+def initial_state(initial: schema.Initial, system: cd.System,
+                  blame: tuple[str | None, str] = (None, "initial.joints")
+                  ) -> tuple[cd.State, Closure]:
+    """The closed initial state with consistent rates, and how the closure went;
+    ``blame`` is the ``(file, field)`` a closure failure names (:func:`closure_blame`)."""
     q = system.model.home if initial.joints == "home" else \
         arm_values(system, initial.joints, system.model.home, "initial.joints")
     qd = arm_values(system, initial.joint_rates or {}, np.zeros(system.n_joints),
@@ -194,7 +240,10 @@ def initial_state(initial: schema.Initial, system: cd.System) -> tuple[cd.State,
     position, quat = _base_pose(initial.base)
     state = cd.State(base_position=position, base_quaternion=quat,
                      base_twist=np.array(initial.base.twist, float), q=q, qd=qd)
-    state, closure = close_grasps(system, state, "initial.joints")
+    try:
+        state, closure = close_grasps(system, state, blame[1])
+    except ModelError as err:
+        raise err.located(source=blame[0]) from None
     if initial.momentum is not None:
         twist = cd.base_twist_from_momentum(system, state, np.array(initial.momentum, float))
         state = state.replace(base_twist=twist)
@@ -231,6 +280,20 @@ def _wrench_profile(table: schema.WrenchTable | None) -> cd.WrenchProfile | None
                             interpolation=table.interpolation)
 
 
+def scenario_settings(s: Scenario) -> dict[str, Any]:
+    """The validated scenario as plain data (lists, numbers, strings), defaults filled in,
+    the base mode resolved and a model file's path made absolute: a scenario file that
+    reproduces the run (``summary.json``)."""
+    doc = s.spec.model_dump(mode="json", exclude_none=True,
+                            exclude={"name", "title", "description"})
+    if isinstance(s.spec.system, str) and Path(s.spec.system).suffix.lower() in MODEL_SUFFIXES:
+        doc["system"] = s.system.source
+    doc["base"]["mode"] = s.base_mode
+    if s.spec.initial.momentum is not None:          # the twist follows from the momentum
+        doc["initial"]["base"].pop("twist")
+    return doc
+
+
 def _settings(spec: schema.ScenarioFile) -> dict[str, Any]:
     """Keyword arguments of :func:`coopdyn.simulate`."""
     sim, out = spec.simulation, spec.outputs
@@ -242,6 +305,7 @@ def _settings(spec: schema.ScenarioFile) -> dict[str, Any]:
                 rtol=sim.rtol, atol=sim.atol)
 
 
-__all__ = ["Closure", "Scenario", "build_scenario", "close_grasps",
-           "closure_error", "initial_state", "is_scenario", "load_scenario",
-           "load_system_field", "scenario_path"]
+__all__ = ["Closure", "Scenario", "build_scenario", "close_grasps", "closure_blame",
+           "closure_error", "home_field", "initial_state", "is_scenario", "load_scenario",
+           "load_system_field", "path_warnings", "scenario_path", "scenario_settings",
+           "shipped_path"]

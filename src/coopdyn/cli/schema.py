@@ -18,7 +18,7 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
 from coopdyn.model.errors import ModelError, format_location
-from coopdyn.model.schema import model_error
+from coopdyn.model.schema import INTERNAL_TAG, merge_missing, model_error, validate_strictly
 
 Vec3 = tuple[float, float, float]
 Vec4 = tuple[float, float, float, float]
@@ -76,7 +76,7 @@ class Initial(_Block):
 
     @model_validator(mode="after")
     def _twist_or_momentum(self):
-        if self.momentum is not None and any(self.base.twist):
+        if self.momentum is not None and "twist" in self.base.model_fields_set:
             raise ModelError("give base.twist or momentum, not both", field="momentum")
         return self
 
@@ -282,18 +282,20 @@ _ADAPTER = TypeAdapter(ScenarioFile)
 def parse_scenario(data: Any, *, source: str | None = None) -> ScenarioFile:
     """Validate a mapping into a :class:`ScenarioFile`; raises :class:`ModelError` (file, field)."""
     try:
-        return _ADAPTER.validate_python(data)
+        return validate_strictly(_ADAPTER, data)
     except ValidationError as err:
+        errors = merge_missing(_one_per_union(err.errors()))
         problems = list({(p.field, p.problem): p for p in
-                         (_problem(e, source) for e in _one_per_union(err.errors()))}.values())
+                         (_problem(e, source) for e in errors)}.values())
         raise ModelError(problems[0].problem, field=problems[0].field, source=source,
                          more=tuple(problems[1:])) from None
 
 
 # pydantic names the union member it tried in the location: ``('joints', 'dict[str,...]', ...)``
-_MEMBER = re.compile(r"^(str|int|float|bool|none|(literal|dict|tuple|list|function-\w+)\[.*\])$")
+_MEMBER = re.compile(r"^(str|int|float|bool|none|(literal|dict|tuple|list)\[.*\])$")
 _WORDS = {"str": "a name or path", "float": "a number", "int": "a whole number",
-          "bool": "true or false", "dict": "a mapping", "tuple": "a list", "list": "a list"}
+          "bool": "true or false", "dict": "a mapping", "tuple": "a list", "list": "a list",
+          "constrained-float": "a number"}
 _MISMATCH = ("literal_error", "model_attributes_type", "float_parsing", "int_parsing",
              "bool_parsing")
 
@@ -301,7 +303,7 @@ _MISMATCH = ("literal_error", "model_attributes_type", "float_parsing", "int_par
 def _member_at(loc: tuple) -> int | None:
     """Index of the first union-member tag in ``loc`` (controller tags excluded)."""
     for i, part in enumerate(loc):
-        if isinstance(part, str) and _MEMBER.match(part):
+        if isinstance(part, str) and (_MEMBER.match(part) or INTERNAL_TAG.match(part)):
             return i
     return None
 
@@ -348,12 +350,7 @@ def _problem(error: dict, source: str | None) -> ModelError:
         problem = (f"unknown controller type {got!r} (expected one of {tags})" if got
                    else f"required field is missing (one of {tags})")
         return ModelError(problem, field=format_location(loc + ("type",)), source=source)
-    if kind == "extra_forbidden":
-        return ModelError("unknown key", field=format_location(loc), source=source)
-    if kind == "missing" and loc and isinstance(loc[-1], int):
-        return ModelError("too few values", field=format_location(loc[:-1]), source=source)
-    message = re.sub(r"^(Input|Value) should (be|have)", r"must \2", error["msg"])
-    return model_error({**error, "loc": loc, "msg": message}, source)
+    return model_error({**error, "loc": loc}, source)
 
 
 __all__ = ["OUTPUT_FILES", "ScenarioFile", "parse_scenario", "whole_steps"]

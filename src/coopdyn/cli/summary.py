@@ -192,6 +192,19 @@ def run_facts(scenario, traj: cd.Trajectory) -> dict:
 
 
 # -- display ----------------------------------------------------------------------------
+def plural(n: int, word: str) -> str:
+    """``1 arm``, ``2 arms``."""
+    return f"{n} {word}" + ("" if n == 1 else "s")
+
+
+def system_line(system) -> str:
+    """One line: name, base, arms, joints, payload."""
+    base = "fixed base" if system.fixed_base else f"base {system.description.base.mass:g} kg"
+    payload = f", payload {system.description.payload.mass:g} kg" if system.has_payload else ""
+    return (f"{system.name}: {base}, {plural(system.n_arms, 'arm')}, "
+            f"{plural(system.n_joints, 'joint')}{payload}")
+
+
 def _fmt(x: float) -> str:
     if not np.isfinite(x):
         return "—"
@@ -225,4 +238,5 @@ def status_line(summary: Summary) -> str:
     return line + (f" — {run['message']}" if run["message"] else "")
 
 
-__all__ = ["Row", "Summary", "squeeze_forces", "status_line", "summarize", "table"]
+__all__ = ["Row", "Summary", "plural", "squeeze_forces", "status_line", "summarize",
+           "system_line", "table"]

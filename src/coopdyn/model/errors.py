@@ -27,11 +27,14 @@ class ModelError(ValueError):
         super().__init__(self.line())
 
     def line(self) -> str:
-        """One line: ``file: field: problem``, with a count of further problems."""
-        parts = [p for p in (self.source, self.field) if p]
-        text = ": ".join(parts + [self.problem])
+        """One line: ``file: field: problem``, then up to two further problems, counted:
+        ``... (and 2 more problems: field: problem; field: problem)``."""
+        text = ": ".join([p for p in (self.source, self.field) if p] + [self.problem])
         if self.more:
-            text += f" (and {len(self.more)} more problem{'s' if len(self.more) > 1 else ''})"
+            shown = [": ".join(p for p in (m.field, m.problem) if p) for m in self.more[:2]]
+            rest = "; …" if len(self.more) > 2 else ""
+            text += (f" (and {len(self.more)} more problem{'s' if len(self.more) > 1 else ''}: "
+                     f"{'; '.join(shown)}{rest})")
         return text
 
     def located(self, *, source: str | None = None, prefix: str = "") -> "ModelError":

@@ -1,11 +1,18 @@
-"""Reading model files: YAML or JSON → validated :class:`Description`, errors with field paths."""
+"""Reading model files: YAML or JSON → validated :class:`Description`, errors with field paths.
+
+Validation is strict about types, for model and scenario files alike
+(:func:`validate_strictly`): a number field takes an integer or a float but not ``true``
+or ``"500"``, a true/false field only ``true`` or ``false``.
+"""
 
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 from pydantic import TypeAdapter, ValidationError
 
@@ -14,23 +21,75 @@ from coopdyn.model.errors import ModelError, format_location
 
 _ADAPTER = TypeAdapter(Description)
 _UNION_TAGS = {"dh-arm", "urdf-arm"}  # discriminator tags pydantic inserts into locations
+# validator names pydantic puts into locations: 'constrained-float', 'function-after[...]'
+INTERNAL_TAG = re.compile(r"^(constrained-\w+|(function|json|lax)-[\w-]+\[.*\])$")
+
+
+# -- reading ------------------------------------------------------------------------------
+class _DuplicateKey(ValueError):
+    def __init__(self, key, line: int | None = None):
+        super().__init__((f"line {line}: " if line else "") + f"duplicate key {key!r}")
+
+
+class UniqueKeyLoader(yaml.SafeLoader):
+    """PyYAML's SafeLoader that rejects a key given twice in one mapping (not last-wins)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":   # `<<:` keys may be overridden
+                continue
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                if key in seen:
+                    raise _DuplicateKey(key, key_node.start_mark.line + 1)
+                seen.add(key)
+            except TypeError:   # an unhashable key: the base class reports it
+                break
+        return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.2 floats: PyYAML (YAML 1.1) reads ``1e-3`` and ``1.0e9`` as strings
+UniqueKeyLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?([0-9][0-9_]*(\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
+def _unique_pairs(pairs: list) -> dict:
+    """``json.loads`` hook: a key given twice in one object is an error."""
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
 
 
 def read_document(path: str | Path) -> dict[str, Any]:
     """Parse a YAML (``.yaml``/``.yml``) or JSON (``.json``) file into a mapping."""
     path = Path(path)
     try:
-        text = path.read_text()
+        data = path.read_bytes()
     except OSError as err:
         raise ModelError(f"cannot read the file ({err.strerror or err})", source=str(path)) from None
     try:
-        data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ModelError(f"not valid UTF-8 text (byte 0x{data[err.start]:02x} at offset "
+                         f"{err.start})", source=str(path)) from None
+    is_json = path.suffix.lower() == ".json"
+    try:
+        doc = json.loads(text, object_pairs_hook=_unique_pairs) if is_json else \
+            yaml.load(text, Loader=UniqueKeyLoader)
+    except _DuplicateKey as err:
+        raise ModelError(str(err), source=str(path)) from None
     except (yaml.YAMLError, json.JSONDecodeError) as err:
-        raise ModelError(f"not valid {'JSON' if path.suffix.lower() == '.json' else 'YAML'}: "
-                         f"{_one_line(err)}", source=str(path)) from None
-    if not isinstance(data, dict):
+        raise ModelError(f"not valid {'JSON' if is_json else 'YAML'}: {_one_line(err)}",
+                         source=str(path)) from None
+    if not isinstance(doc, dict):
         raise ModelError("the document must be a mapping of fields", source=str(path))
-    return data
+    return doc
 
 
 def _one_line(err: Exception) -> str:
@@ -51,30 +110,114 @@ def resolve_paths(data: dict[str, Any], base_dir: Path) -> dict[str, Any]:
     return {**data, "arms": resolved}
 
 
+# -- validating ----------------------------------------------------------------------------
+def _json_value(value):
+    """numpy arrays and scalars as plain lists and numbers (``json.dumps`` default)."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(type(value).__name__)
+
+
+def validate_strictly(adapter: TypeAdapter, data: Any):
+    """``adapter`` applied with pydantic's strict JSON rules (an int is a float, a bool is
+    no number, a list is a tuple). Data that is not plain (Python objects) gets the lax rules."""
+    try:
+        text = json.dumps(data, default=_json_value)
+    except (TypeError, ValueError):
+        return adapter.validate_python(data)
+    return adapter.validate_json(text, strict=True)
+
+
 def parse_description(data: Any, *, source: str | None = None, prefix: str = "") -> Description:
     """Validate a mapping into a :class:`Description`; raises :class:`ModelError` naming the field."""
     if isinstance(data, Description):
         return data
     try:
-        return _ADAPTER.validate_python(data)
+        return validate_strictly(_ADAPTER, data)
     except ValidationError as err:
-        problems = [model_error(e, source, prefix) for e in err.errors()]
+        problems = [model_error(e, source, prefix) for e in merge_missing(err.errors())]
         raise ModelError(problems[0].problem, field=problems[0].field, source=source,
                          more=tuple(problems[1:])) from None
 
 
+def merge_missing(errors: list[dict]) -> list[dict]:
+    """Tidy pydantic's errors: the 'missing' items of a short fixed-length list
+    (``com: [0, 0]``) become one ``has 2 values, needs 3`` on the list; a list that is
+    'too short' only because one of its items failed is not reported twice."""
+    short: dict[tuple, list[int]] = {}
+    for e in errors:
+        if e["type"] == "missing" and e["loc"] and isinstance(e["loc"][-1], int):
+            short.setdefault(e["loc"][:-1], []).append(e["loc"][-1])
+    out = []
+    for e in errors:
+        loc = e["loc"]
+        if loc[:-1] in short and isinstance(loc[-1], int) and e["type"] == "missing":
+            if loc[-1] == short[loc[:-1]][0]:     # the first one stands for them all
+                need, missing = max(short[loc[:-1]]) + 1, len(short[loc[:-1]])
+                out.append({"type": "too_few", "loc": loc[:-1],
+                            "msg": f"has {_values(need - missing)}, needs {need}"})
+        elif not (e["type"] == "too_short" and _inside(loc, errors)):
+            out.append(e)
+    return out
+
+
+def _inside(loc: tuple, errors: list[dict]) -> bool:
+    return any(len(e["loc"]) > len(loc) and e["loc"][:len(loc)] == loc for e in errors)
+
+
+def _values(n: int) -> str:
+    return f"{n} value" + ("" if n == 1 else "s")
+
+
+_KIND = {"float": "a number", "int": "a whole number", "bool": "true or false",
+         "string": "a text string", "tuple": "a list", "list": "a list",
+         "dict": "a mapping (key: value)", "dataclass": "a mapping (key: value)",
+         "model": "a mapping (key: value)", "model_attributes": "a mapping (key: value)"}
+
+
+def _given(value) -> str:
+    """What the file gave, in its own words: ``true``, ``the string '500'``, ``a list``."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if value is None:
+        return "null"
+    if isinstance(value, str):
+        return f"the string {value!r}"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    if isinstance(value, dict):
+        return "a mapping"
+    return repr(value)
+
+
+def plain_message(error: dict) -> str:
+    """A pydantic error's message in plain words ("must be a number (got true)")."""
+    kind, ctx = error["type"], error.get("ctx") or {}
+    base = kind.removesuffix("_type").removesuffix("_exact")
+    if kind.endswith("_type") and base in _KIND:
+        return f"must be {_KIND[base]} (got {_given(error.get('input'))})"
+    if kind == "too_short":
+        n = ctx.get("min_length", 1)
+        return f"needs at least {n} item{'s' if n != 1 else ''}"
+    if kind == "too_long":
+        return f"has {_values(ctx.get('actual_length'))}, needs {ctx.get('max_length')}"
+    if kind in ("unexpected_keyword_argument", "extra_forbidden"):
+        return "unknown key"
+    if kind == "missing":
+        return "required field is missing"
+    if kind == "finite_number":
+        return "must be a finite number (not NaN or infinite)"
+    return re.sub(r"^(Input|Value) should (be|have)", r"must \2", error["msg"])
+
+
 def model_error(error: dict, source: str | None, prefix: str = "") -> ModelError:
     """One pydantic error dict as a :class:`ModelError` naming the file and the field path."""
-    loc = tuple(p for p in error["loc"] if p not in _UNION_TAGS)
+    loc = tuple(p for p in error["loc"] if p not in _UNION_TAGS
+                and not (isinstance(p, str) and INTERNAL_TAG.match(p)))
+    full = format_location(((prefix,) if prefix else ()) + loc)
     inner = (error.get("ctx") or {}).get("error")
     if isinstance(inner, ModelError):
-        return inner.located(source=source, prefix=format_location(((prefix,) if prefix else ()) + loc))
-    message = error["msg"]
-    if error["type"] == "unexpected_keyword_argument":
-        message = "unknown key"
-    elif error["type"] == "missing":
-        message = "required field is missing"
-    elif error["type"] == "finite_number":
-        message = "must be a finite number (not NaN or infinite)"
-    full = format_location(((prefix,) if prefix else ()) + loc)
-    return ModelError(message, field=full, source=source)
+        return inner.located(source=source, prefix=full)
+    return ModelError(plain_message(error), field=full, source=source)

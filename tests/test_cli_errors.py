@@ -1,0 +1,335 @@
+"""The command line's error lines, one test per defect of the CLI audit: each bad input
+gives exit code 2 and one line naming the file, the field and the problem, no traceback.
+
+Fast: ``check``, or runs of a few steps that write only ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+from pathlib import Path
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+import coopdyn as cd
+from coopdyn import scenarios
+from coopdyn.cli import app as cli_app
+from coopdyn.cli import run as cli_run
+from coopdyn.cli.app import EXIT_INPUT, EXIT_INTERRUPTED, app
+from coopdyn.cli.scenario import build_scenario
+from tests.test_cli import invoke, servicer_scenario, write
+
+FEW_STEPS = "0.005"
+
+
+def model_doc() -> dict:
+    """The dual-arm servicer model, its YAML aliases unshared."""
+    return json.loads(json.dumps(yaml.safe_load(cd.examples.path("dual_arm_servicer").read_text())))
+
+
+def one_error_line(r, *words) -> str:
+    """The single stderr line of a bad-input exit; it holds every one of ``words``."""
+    assert r.exit_code == EXIT_INPUT, r.output
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.output, r.output
+    for w in words:
+        assert w in lines[0], (w, lines[0])
+    return lines[0]
+
+
+def short(**changes) -> dict:
+    """The default scenario, a few steps, writing only summary.json."""
+    doc = servicer_scenario(**changes)
+    doc.setdefault("outputs", {})["files"] = doc.get("outputs", {}).get("files", ["summary"])
+    return doc
+
+
+# -- 1. not UTF-8 ----------------------------------------------------------------------------------
+def test_a_file_that_is_not_utf8_is_named(tmp_path):
+    latin1 = tmp_path / "latin1.yaml"
+    latin1.write_bytes("title: caf\xe9\nsystem: dual_arm_servicer\n".encode("latin-1"))
+    for command in ("check", "run"):
+        one_error_line(invoke(command, latin1),
+                       f"error: {latin1}: not valid UTF-8 text (byte 0xe9 at offset 10)")
+    binary = tmp_path / "model.yaml"
+    binary.write_bytes(bytes(range(256)))
+    one_error_line(invoke("check", binary), f"{binary}: not valid UTF-8 text (byte 0x80 at")
+
+
+# -- 2. duplicate keys -----------------------------------------------------------------------------
+def test_duplicate_keys_are_rejected_with_their_line(tmp_path):
+    path = write(tmp_path / "dup.yaml", "system: dual_arm_servicer\nsimulation: {duration: 0.1}\n"
+                                        "simulation: {duration: 0.2}\n")
+    for command in ("check", "run"):
+        one_error_line(invoke(command, path), f"{path}: line 3: duplicate key 'simulation'")
+    text = cd.examples.path("dual_arm_servicer").read_text().replace(
+        "  mass: 500.0\n", "  mass: 500.0\n  mass: 400.0\n", 1)
+    model = write(tmp_path / "model.yaml", text)
+    assert "mass: 400.0" in text
+    one_error_line(invoke("check", model), f"{model}: line ", "duplicate key 'mass'")
+    js = write(tmp_path / "s.json", '{"system": "dual_arm_servicer", "system": "x"}')
+    one_error_line(invoke("check", js), f"{js}: duplicate key 'system'")
+
+
+def test_yaml_merge_keys_may_still_be_overridden(tmp_path):
+    text = ("system: dual_arm_servicer\nsimulation: &sim {duration: 0.1, dt: 0.001}\n"
+            "outputs: {files: [summary]}\ncontroller:\n  type: joint_pd\n  <<: {kp: 10.0}\n"
+            "  kp: 20.0\n")
+    r = invoke("check", write(tmp_path / "merge.yaml", text))
+    assert r.exit_code == 0, r.output
+
+
+# -- 3. wrong types are not coerced ----------------------------------------------------------------
+@pytest.mark.parametrize("where, value, words", [
+    (("base", "mass"), True, "base.mass: must be a number (got true)"),
+    (("base", "mass"), "500", "base.mass: must be a number (got the string '500')"),
+    (("base", "fixed"), "no", "base.fixed: must be true or false (got the string 'no')"),
+])
+def test_model_types_are_strict(tmp_path, where, value, words):
+    doc = model_doc()
+    doc[where[0]][where[1]] = value
+    path = write(tmp_path / "m.yaml", doc)
+    one_error_line(invoke("check", path), f"error: {path}: {words}")
+
+
+@pytest.mark.parametrize("simulation, words", [
+    ({"projection": 1}, "simulation.projection: must be true or false (got 1)"),
+    ({"projection": "yes"}, "simulation.projection: must be true or false"),
+    ({"baumgarte": "on"}, "simulation.baumgarte: must be true or false"),
+    ({"duration": "1"}, "simulation.duration: must be a number"),
+])
+def test_scenario_types_are_strict(tmp_path, simulation, words):
+    path = write(tmp_path / "s.yaml", short(simulation={"duration": 0.1, **simulation}))
+    one_error_line(invoke("check", path), f"error: {path}: {words}")
+
+
+def test_integers_and_exponents_are_numbers(tmp_path):
+    doc = model_doc()
+    doc["base"]["mass"] = 500
+    doc["payload"]["mass"] = "5e1"          # stands for what the YAML text below says
+    text = yaml.safe_dump(doc, sort_keys=False).replace("'5e1'", "5e1")
+    r = invoke("check", write(tmp_path / "m.yaml", text))
+    assert r.exit_code == 0, r.output
+    assert "payload 50 kg" in r.stdout
+    r = invoke("check", write(tmp_path / "s.yaml", "system: dual_arm_servicer\n"
+                                                   "simulation: {duration: 1, dt: 1e-3}\n"))
+    assert r.exit_code == 0, r.output
+
+
+# -- 4. plain words, no validator jargon -----------------------------------------------------------
+_PATH = {"type": "payload_tracking", "path": {"waypoints": [{"t": 1.0}]}}
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"controller": {"type": "payload_tracking", "path": {"waypoints": []}}},
+     "controller.path.waypoints: needs at least 1 item"),
+    ({"outputs": {"files": "npz"}}, "outputs.files: must be a list (got the string 'npz')"),
+    ({"controller": {**_PATH, "squeeze": -1.0}},
+     "controller.squeeze: must be greater than or equal to 0"),
+    ({"controller": None}, "controller: must be a mapping (key: value)"),
+    ({"initial": {"momentum": [0.0, 0.0, 1.0]}}, "initial.momentum: has 3 values, needs 6"),
+])
+def test_scenario_messages_are_plain(tmp_path, change, words):
+    path = write(tmp_path / "s.yaml", short(**change))
+    line = one_error_line(invoke("check", path), f"{path}: {words}")
+    assert not any(jargon in line for jargon in ("constrained", "function-", "Tuple", "tuple",
+                                                 "dictionary", "Input should"))
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda d: d["arms"][0].update(links={"a": 1}), "arms[0].links: must be a list"),
+    (lambda d: d.update(home="zero"), "home: must be a mapping (key: value)"),
+    (lambda d: d["base"].update(com=[0, 0]), "base.com: has 2 values, needs 3"),
+    (lambda d: d.update(gravity=[0, 0, 0, 1]), "gravity: has 4 values, needs 3"),
+])
+def test_model_messages_are_plain(tmp_path, change, words):
+    doc = model_doc()
+    change(doc)
+    path = write(tmp_path / "m.yaml", doc)
+    one_error_line(invoke("check", path), f"{path}: {words}")
+
+
+def test_further_problems_are_listed_on_the_line(tmp_path):
+    doc = model_doc()
+    doc["base"]["mass"] = -1.0
+    doc["arms"][0]["links"][0]["mass"] = True
+    path = write(tmp_path / "m.yaml", doc)
+    one_error_line(invoke("check", path), "(and 1 more problem: ",
+                   "arms[0].links[0].mass: must be a number (got true)")
+
+
+# -- 5. --out and --duration -----------------------------------------------------------------------
+def test_bad_out_folders(tmp_path):
+    a_file = write(tmp_path / "a_file", "x")
+    one_error_line(invoke("run", "--duration", FEW_STEPS, "--out", a_file),
+                   f"error: --out: {a_file} is a file, not a directory")
+    one_error_line(invoke("run", "--duration", FEW_STEPS, "--out", ""), "error: --out: empty path")
+    one_error_line(invoke("run", "--duration", FEW_STEPS, "--out", a_file / "sub"),
+                   f"error: --out: cannot create {a_file / 'sub'}: ")
+
+
+def test_duration_errors_name_the_file():
+    default = scenarios.path(scenarios.DEFAULT)
+    for value in ("0", "0.0005"):
+        one_error_line(invoke("run", "--duration", value), f"error: {default}: --duration: ")
+
+
+# -- 6. stale files of an earlier run --------------------------------------------------------------
+def test_stale_outputs_of_an_earlier_run_are_removed(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in ("joints.png", "animation.gif", "trajectory.csv", "notes.txt"):
+        write(out / name, "old")
+    path = write(tmp_path / "s.yaml", short(outputs={"files": ["npz", "summary"]}))
+    r = invoke("run", path, "--duration", FEW_STEPS, "--out", out)
+    assert r.exit_code == 0, r.output
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt", "summary.json",
+                                                     "trajectory.npz"]
+    assert "removed 3 stale outputs of an earlier run" in r.stdout
+
+
+def test_owned_plot_names_are_those_viz_writes():
+    from coopdyn.viz import plots
+
+    assert set(cli_run.PLOT_NAMES) == {name for name, _, _ in plots._PLOTS}
+
+
+# -- 7. Ctrl-C -------------------------------------------------------------------------------------
+def test_ctrl_c_outside_any_command_exits_130(monkeypatch, capsys):
+    def pressed(**kw):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli_app, "app", pressed)
+    assert cli_app.main(["info"]) == EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "interrupted\n"
+
+
+def test_ctrl_c_before_any_file_says_so(tmp_path, monkeypatch):
+    def pressed(*args, **kw):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli_run, "simulate_scenario", pressed)
+    r = invoke("run", "--duration", FEW_STEPS, "--out", tmp_path / "out")
+    assert r.exit_code == EXIT_INTERRUPTED
+    assert r.stderr.strip().splitlines()[-1] == "error: interrupted before any file was written"
+
+
+def test_ctrl_c_while_pictures_are_drawn_keeps_table_and_summary(tmp_path, monkeypatch):
+    def pictures(scenario, traj, out, wanted):
+        os.kill(os.getpid(), signal.SIGINT)        # deferred until the pictures are done
+        picture = out / "joints.png"
+        picture.write_bytes(b"png")
+        return [picture]
+
+    monkeypatch.setattr(cli_run, "_pictures", pictures)
+    path = write(tmp_path / "s.yaml", short(outputs={"files": ["summary", "plots"]}))
+    r = invoke("run", path, "--duration", FEW_STEPS, "--out", tmp_path / "out")
+    assert r.exit_code == EXIT_INTERRUPTED, r.output
+    assert "payload position error" in r.stdout and "interrupted while writing" in r.stderr
+    doc = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert doc["files"] == ["summary.json", "joints.png"]
+
+
+# -- 8. grasps that do not close -------------------------------------------------------------------
+def _far_model(tmp_path, home: bool) -> Path:
+    doc = model_doc()
+    doc["payload"]["grasps"][1]["xyz"] = [0.0, -4.0, 0.0]
+    if not home:
+        doc.pop("home")
+    return write(tmp_path / "far.yaml", doc)
+
+
+@pytest.mark.parametrize("home, field", [(True, "home"), (False, "payload.grasps")])
+def test_unclosed_grasps_name_the_model_when_the_scenario_sets_no_joints(tmp_path, home, field):
+    model = _far_model(tmp_path, home)
+    scenario = write(tmp_path / "s.yaml", {"system": "far.yaml"})
+    for command in ("check", "run"):
+        line = one_error_line(invoke(command, scenario),
+                              f"error: {model.resolve()}: {field}: the grasps do not close")
+        assert "initial.joints" not in line
+
+
+# -- 9. no wrapping off a terminal -----------------------------------------------------------------
+def test_no_wrapping_and_no_trailing_spaces_off_a_terminal(tmp_path):
+    deep = tmp_path / ("a-long-folder-name-" * 5)
+    deep.mkdir()
+    model = write(deep / "model.yaml", cd.examples.path("dual_arm_servicer").read_text())
+    narrow = CliRunner(env={"COLUMNS": "80"})
+    r = narrow.invoke(app, ["check", str(model)])
+    assert r.exit_code == 0, r.output
+    assert f"ok: {model} is a valid model\n" in r.stdout
+    assert f"{model}: dual-arm servicer: base 500 kg, 2 arms" in r.stdout
+    r = narrow.invoke(app, ["info"])
+    assert r.exit_code == 0 and r.stdout
+    for out in (r.stdout,):
+        assert all(line == line.rstrip() for line in out.splitlines())
+    bad = write(deep / "bad.yaml", servicer_scenario(controller={"type": "pid"}))
+    r = narrow.invoke(app, ["check", str(bad)])
+    one_error_line(r, f"error: {bad}: controller.type: unknown controller type")
+
+
+# -- 10. check takes names; directories ------------------------------------------------------------
+def test_check_takes_the_names_run_takes():
+    for name in ("servicer_transfer", "dual_arm_servicer"):
+        r = invoke("check", name)
+        assert r.exit_code == 0, r.output
+        assert "is a valid" in r.stdout
+
+
+def test_a_directory_is_not_a_scenario(tmp_path):
+    one_error_line(invoke("check", tmp_path), f"error: {tmp_path}: is a directory, not a model "
+                                              "or scenario file")
+    one_error_line(invoke("run", tmp_path), f"error: {tmp_path}: is a directory, not a scenario "
+                                            "file")
+
+
+# -- 11. twist and momentum, late waypoints, plurals, no outputs -----------------------------------
+def test_twist_and_momentum_together_are_rejected(tmp_path):
+    path = write(tmp_path / "s.yaml", short(initial={"base": {"twist": [0.0] * 6},
+                                                     "momentum": [0.0] * 6}))
+    one_error_line(invoke("check", path), f"{path}: initial.momentum: give base.twist or "
+                                          "momentum, not both")
+
+
+def test_a_waypoint_after_the_end_is_a_warning(tmp_path):
+    doc = short(simulation={"duration": 1.0},
+                controller={"type": "payload_tracking", "path": {"waypoints": [{"t": 5.0}]}})
+    r = invoke("check", write(tmp_path / "s.yaml", doc))
+    assert r.exit_code == 0, r.output
+    assert "warning: controller.path.waypoints[0]: t = 5 s is after the end of the run" \
+        in r.stdout
+
+
+def test_one_arm_is_not_arms():
+    r = invoke("check", "single_arm_servicer")
+    assert r.exit_code == 0, r.output
+    assert "1 arm," in r.stdout and "1 arms" not in r.stdout
+
+
+def test_no_outputs_says_so(tmp_path):
+    path = write(tmp_path / "s.yaml", short(outputs={"files": []}))
+    r = invoke("run", path, "--duration", FEW_STEPS, "--out", tmp_path / "out")
+    assert r.exit_code == 0, r.output
+    assert "results: no file written (outputs.files is empty)" in r.stdout
+    assert not (tmp_path / "out").exists()
+
+
+# -- 12. summary.json reproduces the run -----------------------------------------------------------
+def test_summary_json_records_the_resolved_scenario(tmp_path):
+    path = write(tmp_path / "s.yaml", short())
+    r = invoke("run", path, "--duration", FEW_STEPS, "--out", tmp_path / "out")
+    assert r.exit_code == 0, r.output
+    settings = json.loads((tmp_path / "out" / "summary.json").read_text())["scenario"]["settings"]
+    assert settings["controller"]["type"] == "payload_tracking"
+    assert settings["controller"]["squeeze"] == 20.0 and settings["controller"]["bandwidth"] == 2.0
+    assert settings["controller"]["path"]["waypoints"][0]["t"] == 10.0
+    assert settings["base"]["mode"] == "free-floating"
+    assert settings["simulation"]["duration"] == float(FEW_STEPS)
+    assert settings["simulation"]["integrator"] == "rk4"
+    assert settings["outputs"]["files"] == ["summary"]
+    again = build_scenario(settings, tmp_path / "again.yaml")      # a scenario file itself
+    assert again.spec.controller == build_scenario(short(), path).spec.controller
