@@ -18,6 +18,7 @@ from scipy.spatial.transform import Rotation
 
 import coopdyn as cd
 from coopdyn.cli.controllers import radial_squeeze
+from coopdyn.simulation.divergence import total_mass
 
 _DEG = 180.0 / np.pi
 
@@ -91,24 +92,30 @@ def _base_rows(traj) -> list[Row]:
     r = Rotation.from_quat(traj.base_quaternion)
     turned = (r[0].inv() * r).magnitude() * _DEG
     return [Row("base_position_drift", "base position drift", *_final_peak(drift), "mm",
-                "|p(t) − p(0)|"),
+                "|r_b(t) − r_b(0)|"),
             Row("base_attitude_change", "base attitude change", *_final_peak(turned), "deg",
                 "angle of R(0)ᵀR(t)")]
 
 
-def _momentum_note(system, mode: str) -> str:
+def _momentum_note(system, mode: str, traj, drift: np.ndarray) -> str:
+    """Why the momentum may change, or how well it was kept: the drift over its bound
+    √(2 M T) (:mod:`coopdyn.simulation.divergence`)."""
     if mode != "free-floating":
         return f"not conserved: {mode}" + (" base" if mode == "fixed" else "")
     if np.any(system.model.gravity != 0.0):
         return "not conserved: gravity"
-    return "conserved (≈ 0)"
+    bound = np.sqrt(2.0 * total_mass(system) * np.nanmax(traj.kinetic_energy, initial=0.0))
+    peak = float(np.nanmax(drift, initial=0.0))
+    return "conserved (zero drift)" if peak == 0.0 else \
+        f"conserved to {peak / bound:.1g} of √(2MT)" if bound > 0.0 else "conserved"
 
 
 def _momentum_rows(system, traj, mode: str) -> list[Row]:
     dP = traj.momentum - traj.momentum[0]
-    note = _momentum_note(system, mode)
+    linear = np.linalg.norm(dP[:, 3:], axis=1)
+    note = _momentum_note(system, mode, traj, linear)
     return [Row("linear_momentum_drift", "linear momentum drift",
-                *_final_peak(np.linalg.norm(dP[:, 3:], axis=1)), "N·s", note),
+                *_final_peak(linear), "N·s", note),
             Row("angular_momentum_drift", "angular momentum drift",
                 *_final_peak(np.linalg.norm(dP[:, :3], axis=1)), "N·m·s", "about world origin")]
 
