@@ -69,8 +69,10 @@ def test_simulate_scalar_options(case, options, match):
 
 def test_squeeze_of_the_wrong_shape(case, hold):
     system, _ = case
-    with pytest.raises(BAD, match=r"squeeze must have shape \(2, 6\).*scalar 20.0.*radial_squeeze"):
-        PayloadTracking(system, hold, squeeze=20.0)
+    assert np.array_equal(PayloadTracking(system, hold, squeeze=20.0).squeeze,
+                          cd.control.radial_squeeze(system, 20.0))   # a number: toward the COM
+    with pytest.raises(BAD, match="squeeze must be a finite force"):
+        PayloadTracking(system, hold, squeeze=float("inf"))
     for bad in (np.zeros(6), np.zeros(12)):
         with pytest.raises(BAD, match=rf"squeeze must have shape \(2, 6\).*shape \({bad.size},\)"):
             PayloadTracking(system, hold, squeeze=bad)

@@ -15,7 +15,9 @@ import numpy as np
 import coopdyn as cd
 from coopdyn.cli import schema
 from coopdyn.cli.joints import arm_values
-from coopdyn.control import BaseStationKeeping, JointPD, PayloadTracking, PosePath, ResolvedRate
+from coopdyn.control import (
+    BaseStationKeeping, JointPD, PayloadTracking, PosePath, ResolvedRate, radial_squeeze,
+)
 from coopdyn.model.errors import ModelError
 from coopdyn.spatial import homogeneous, rotation_to_quat, rpy_to_rotation
 
@@ -58,15 +60,6 @@ def waypoint_path(path: schema.Path, start: np.ndarray) -> PosePath:
         times.append(w.t)
         poses.append(homogeneous(R, p))
     return PosePath(times=times, poses=poses)
-
-
-def radial_squeeze(system: cd.System, force: float) -> np.ndarray:
-    """(m, 6) ``[n; f]`` per grasp, payload frame: each EE pushes with ``force`` (N) toward
-    the payload COM (none for a grasp at the COM)."""
-    g = np.asarray(system.model.arms["grasp_p"], float)
-    length = np.linalg.norm(g, axis=1, keepdims=True)
-    f = -force * np.divide(g, length, out=np.zeros_like(g), where=length > 1e-9)
-    return np.concatenate([np.zeros_like(f), f], axis=1)
 
 
 def _squeeze(block: schema.PayloadTrackingBlock, system: cd.System) -> np.ndarray | None:
@@ -153,5 +146,4 @@ def build_controller(block, base: schema.BaseBlock, system: cd.System, state: cd
     return WithStationKeeping(arms, keeper)
 
 
-__all__ = ["WithStationKeeping", "build_controller", "radial_squeeze", "station_keeper",
-           "waypoint_path"]
+__all__ = ["WithStationKeeping", "build_controller", "station_keeper", "waypoint_path"]

@@ -17,7 +17,7 @@ from rich.table import Table
 from scipy.spatial.transform import Rotation
 
 import coopdyn as cd
-from coopdyn.cli.controllers import radial_squeeze
+from coopdyn.control import radial_squeeze
 from coopdyn.simulation.divergence import total_mass
 
 _DEG = 180.0 / np.pi

@@ -31,8 +31,8 @@ class PayloadTracking:
     bandwidth, attitude_bandwidth : closed-loop bandwidths (rad/s) of position and attitude.
     squeeze : (m, 6) internal wrench set point ``[n; f]`` per grasp, N·m and N, in the
         **payload** frame (e.g. ``±f`` along the line between two grasps); its null-space
-        part is applied. For a force toward the payload COM at each grasp (the scenario
-        files' scalar ``squeeze``) use :func:`coopdyn.cli.controllers.radial_squeeze`.
+        part is applied. A number ``f`` (N) is :func:`radial_squeeze`: each EE pushes with
+        ``f`` toward the payload COM, as the scenario files' ``squeeze``.
     base_controller : for a free-flying base, a controller whose base wrench is applied and
         accounted for (e.g. :class:`~coopdyn.control.BaseStationKeeping`).
     posture : (n,) joint posture, rad or m, that redundant arms keep in their null space
@@ -96,12 +96,20 @@ class PayloadTracking:
         return (self.squeeze.reshape(-1, 3) @ T[:3, :3].T).reshape(-1, 6)   # R n_j and R f_j
 
 
+def radial_squeeze(system, force: float) -> np.ndarray:
+    """(m, 6) ``[n; f]`` per grasp, payload frame: each EE pushes with ``force`` (N) toward
+    the payload COM (none for a grasp at the COM)."""
+    g = np.asarray(system.model.arms["grasp_p"], float)
+    length = np.linalg.norm(g, axis=1, keepdims=True)
+    f = -force * np.divide(g, length, out=np.zeros_like(g), where=length > 1e-9)
+    return np.concatenate([np.zeros_like(f), f], axis=1)
+
+
 def _squeeze(system, squeeze) -> np.ndarray:
-    """The squeeze set point checked: (m, 6), not a scalar force."""
-    m = system.n_arms
-    if isinstance(squeeze, numbers.Real):
-        raise ValueError(f"squeeze must have shape ({m}, 6), one [n; f] per grasp (payload frame, "
-                         f"N·m and N), got the scalar {squeeze!r}; for a force of {squeeze!r} N "
-                         f"toward the payload COM use "
-                         f"coopdyn.cli.controllers.radial_squeeze(system, {squeeze!r})")
-    return as_array("squeeze", squeeze, (m, 6), hint=", one [n; f] per grasp (payload frame)")
+    """The squeeze set point checked: (m, 6), or a number: :func:`radial_squeeze`."""
+    if isinstance(squeeze, numbers.Real) and not isinstance(squeeze, bool):
+        if not np.isfinite(squeeze):
+            raise ValueError(f"squeeze must be a finite force (N), got {squeeze!r}")
+        return radial_squeeze(system, float(squeeze))
+    return as_array("squeeze", squeeze, (system.n_arms, 6),
+                    hint=", one [n; f] per grasp (payload frame), or a force in N toward the COM")
