@@ -333,3 +333,21 @@ def test_summary_json_records_the_resolved_scenario(tmp_path):
     assert settings["outputs"]["files"] == ["summary"]
     again = build_scenario(settings, tmp_path / "again.yaml")      # a scenario file itself
     assert again.spec.controller == build_scenario(short(), path).spec.controller
+
+
+def test_ctrl_c_while_the_library_loads_is_one_line(monkeypatch, capsys):
+    """The console script (``coopdyn_cli``) catches a Ctrl-C that lands inside the imports."""
+    import builtins
+
+    import coopdyn_cli
+
+    real_import = builtins.__import__
+
+    def interrupted_import(name, *args, **kwargs):
+        if name == "coopdyn.cli":
+            raise KeyboardInterrupt
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", interrupted_import)
+    assert coopdyn_cli.main() == coopdyn_cli.EXIT_INTERRUPTED
+    assert capsys.readouterr().err == "interrupted\n"
