@@ -178,3 +178,10 @@ def test_valid_inputs_still_work(case, hold):
     assert np.allclose(keeper(0.0, state)[1], 0.0, atol=1e-9)
     path = PosePath(times=[0.0, 1.0], poses=[hold.poses[0], hold.poses[0]])
     assert path.duration == 1.0
+
+
+def test_bandwidths_are_numbers(case, hold):
+    system, _ = case
+    for bad in ("4", -1.0, float("nan"), True):
+        with pytest.raises(ValueError, match=r"a bandwidth must be a number > 0 \(rad/s\)"):
+            PayloadTracking(system, hold, bandwidth=bad)

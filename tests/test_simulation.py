@@ -271,6 +271,7 @@ def test_trajectory_files_round_trip(tmp_path):
     tr.to_csv(tmp_path / "run.csv", joint_names=system.joint_names, arm_names=system.arm_names)
     lines = (tmp_path / "run.csv").read_text().splitlines()
     assert len(lines) == 7 and lines[0].startswith("t,q[left/joint1]")
+    assert "momentum_px" in lines[0].split(",") and lines[2].startswith("0.01,")  # not 0.01000…02
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv", "run.npz"]
 
 

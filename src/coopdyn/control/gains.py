@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import numbers
+
 
 def second_order(omega: float, zeta: float = 1.0) -> tuple[float, float]:
     """``(k_p, k_d)`` (1/s², 1/s) of ``ë + k_d ė + k_p e = 0`` with natural frequency ``omega``."""
-    if not omega > 0:
-        raise ValueError("the bandwidth omega must be positive")
+    if isinstance(omega, bool) or not isinstance(omega, numbers.Real) or not omega > 0:
+        raise ValueError(f"a bandwidth must be a number > 0 (rad/s), got {omega!r}")
     return omega * omega, 2.0 * zeta * omega

@@ -117,11 +117,19 @@ class Trajectory:
                 and (self.status, self.message, self.meta) == (other.status, other.message, other.meta))
 
     def to_csv(self, path: str | Path, joint_names=None, arm_names=None) -> None:
-        """Write a flat CSV (one row per instant, one column per scalar) atomically."""
+        """Write a flat CSV (one row per instant, one column per scalar) atomically.
+
+        SI units and the frames of the fields: ``t`` s; ``q``, ``qd``, ``tau`` rad or m,
+        rad/s or m/s, N·m or N; ``base_x..z`` m and ``base_wx..vz`` rad/s, m/s (base frame);
+        ``payload_x..z`` m (world, COM); ``momentum_Lx..pz`` N·m·s, N·s (world, L about the
+        origin); ``kinetic_energy`` J; wrenches ``*_nx..fz`` N·m, N; ``closure_error`` rad/m.
+        Times are written to 12 significant digits (the step grid), the rest in full.
+        """
         columns, header = self._columns(joint_names, arm_names)
         table = np.column_stack(columns)
         buffer = io.StringIO()
-        np.savetxt(buffer, table, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+        fmt = ["%.12g"] + ["%.17g"] * (table.shape[1] - 1)
+        np.savetxt(buffer, table, delimiter=",", header=",".join(header), comments="", fmt=fmt)
         atomic_write_text(path, buffer.getvalue())
 
     def _columns(self, joint_names, arm_names):
@@ -144,7 +152,7 @@ class Trajectory:
         add(self.base_quaternion, ["base_qx", "base_qy", "base_qz", "base_qw"])
         add(self.base_twist, [f"base_{c}" for c in six_w])
         add(self.payload_pose[:, :3, 3], ["payload_x", "payload_y", "payload_z"])
-        add(self.momentum, ["Lx", "Ly", "Lz", "px", "py", "pz"])
+        add(self.momentum, [f"momentum_{c}" for c in ("Lx", "Ly", "Lz", "px", "py", "pz")])
         add(self.kinetic_energy[:, None], ["kinetic_energy"])
         add(self.base_wrench, [f"base_{c}" for c in six_f])
         add(self.ee_wrenches.reshape(len(self), -1), [f"{a}_{c}" for a in arms for c in six_f])
