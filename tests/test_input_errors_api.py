@@ -114,11 +114,13 @@ def test_state_shapes_are_checked_not_flattened(servicer):
 
 def test_close_chain_options_are_checked(servicer):
     s, st = servicer
-    for tol in (-1.0, 0.0, float("nan"), "1e-9"):
-        with pytest.raises(ValueError, match="tol must be a positive number"):
+    for tol in (-1.0, 0.0, float("nan")):
+        with pytest.raises(ValueError, match=r"close_chain: tol must be finite and > 0 \(rad, m\)"):
             cd.close_chain(s, st, tol=tol)
-    for it in (0, 2.5, True):
-        with pytest.raises(ValueError, match="max_iterations must be a positive integer"):
+    with pytest.raises(TypeError, match=r"close_chain: tol must be a number > 0 \(rad, m\)"):
+        cd.close_chain(s, st, tol="1e-9")
+    for it, error in ((0, ValueError), (2.5, TypeError), (True, TypeError)):
+        with pytest.raises(error, match="close_chain: max_iterations must be a whole number ≥ 1"):
             cd.close_chain(s, st, max_iterations=it)
 
 

@@ -182,6 +182,7 @@ def test_valid_inputs_still_work(case, hold):
 
 def test_bandwidths_are_numbers(case, hold):
     system, _ = case
-    for bad in ("4", -1.0, float("nan"), True):
-        with pytest.raises(ValueError, match=r"a bandwidth must be a number > 0 \(rad/s\)"):
+    for bad, error in (("4", TypeError), (True, TypeError), (-1.0, ValueError),
+                       (float("nan"), ValueError)):
+        with pytest.raises(error, match=r"a bandwidth must be (a number|finite and) > 0 \(rad/s\)"):
             PayloadTracking(system, hold, bandwidth=bad)

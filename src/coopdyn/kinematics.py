@@ -8,7 +8,6 @@ momentum is ``[L about the world origin; p]`` in the world frame.
 
 from __future__ import annotations
 
-import numbers
 from collections import namedtuple
 
 import numpy as np
@@ -19,7 +18,7 @@ from coopdyn.algorithms import closure as _closure
 from coopdyn.algorithms import momentum as _mom
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import payload as _pay
-from coopdyn.state import State, check_state, check_vector
+from coopdyn.state import State, check_count, check_positive, check_state, check_vector
 
 _NO_XI = np.zeros((0, 6))
 # the hot kernels, called past Numba's per-call typing: every argument is checked or built here
@@ -263,12 +262,8 @@ def close_chain(system, state: State, *, move_first_arm: bool = False, tol: floa
     (rad or m) — e.g. when the guess is too far or a grasp is out of reach.
     """
     check_state(system, state)
-    if not (isinstance(tol, numbers.Real) and tol > 0.0):    # also rejects NaN
-        raise ValueError(f"close_chain: tol must be a positive number (rad or m), got {tol!r}")
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, numbers.Integral) \
-            or max_iterations < 1:
-        raise ValueError(f"close_chain: max_iterations must be a positive integer, got "
-                         f"{max_iterations!r}")
+    tol = check_positive("close_chain: tol", tol, " (rad, m)")
+    max_iterations = check_count("close_chain: max_iterations", max_iterations)
     if _closes_trivially(system):
         return state
     m = system.model

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -77,11 +78,7 @@ class State:
         if not all_finite(x):             # one check of the whole buffer; then name the field
             name = next(k for k, a in zip(_FIELDS, fields) if not np.all(np.isfinite(a)))
             raise ValueError(f"State.{name} contains NaN or infinite values")
-        quat = x[3:7]
-        norm = float(np.sqrt(quat @ quat))
-        if abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE:
-            raise ValueError(f"State.base_quaternion must have unit norm, got norm {norm:.9g}")
-        quat /= norm
+        x[3:7] /= unit_norm("State.base_quaternion", x[3:7])
         set_("_buffer", x)               # writeable, for the kernels only (one compiled variant)
         set_("vector", view)
         for name, a in zip(_FIELDS, fields):
@@ -175,3 +172,31 @@ def check_vector(name: str, value, size: int, *, finite: bool = True,
     if finite and not all_finite(a):
         raise ValueError(f"{name} contains NaN or infinite values")
     return a
+
+
+def check_positive(name: str, value, unit: str = "") -> float:
+    """Boundary check of a scalar option: a real number, finite and > 0 (``unit`` follows it
+    in the message, e.g. ``" (s)"``). TypeError for a non-number, ValueError otherwise."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a number > 0{unit}, got {value!r}")
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be finite and > 0{unit}, got {value!r}")
+    return float(value)
+
+
+def check_count(name: str, value) -> int:
+    """Boundary check of a count option: a whole number ≥ 1 (an int or a NumPy integer)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be a whole number ≥ 1, got {value!r}")
+    if value < 1:
+        raise ValueError(f"{name} must be a whole number ≥ 1, got {value!r}")
+    return int(value)
+
+
+def unit_norm(name: str, quat: np.ndarray) -> float:
+    """The norm of the quaternion ``quat`` (4,), checked to be 1 within
+    :data:`UNIT_QUATERNION_TOLERANCE` (ValueError naming ``name`` otherwise)."""
+    norm = float(np.sqrt(quat @ quat))
+    if abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE:
+        raise ValueError(f"{name} must have unit norm, got norm {norm:.9g}")
+    return norm

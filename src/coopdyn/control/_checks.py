@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn.state import UNIT_QUATERNION_TOLERANCE
+from coopdyn.state import unit_norm
 
 ROTATION_TOLERANCE = 1e-6   # |RᵀR − 1| and |det R − 1| accepted for a rotation block
 
@@ -37,10 +37,7 @@ def as_array(name: str, value, shape, *, hint: str = "", scalar: bool = False) -
 def unit_quaternion(name: str, value) -> np.ndarray:
     """A (4,) ``[x, y, z, w]`` of unit norm (to :class:`~coopdyn.State`'s tolerance), normalised."""
     quat = as_array(name, value, (4,), hint=" [x, y, z, w]")
-    norm = float(np.linalg.norm(quat))
-    if abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE:
-        raise ValueError(f"{name} must have unit norm, got norm {norm:.9g}")
-    return quat / norm
+    return quat / unit_norm(name, quat)
 
 
 def check_poses(name: str, poses: np.ndarray) -> None:

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import numbers
+from coopdyn.state import check_positive
 
 
 def second_order(omega: float, zeta: float = 1.0) -> tuple[float, float]:
     """``(k_p, k_d)`` (1/s², 1/s) of ``ë + k_d ė + k_p e = 0`` with natural frequency ``omega``."""
-    if isinstance(omega, bool) or not isinstance(omega, numbers.Real) or not omega > 0:
-        raise ValueError(f"a bandwidth must be a number > 0 (rad/s), got {omega!r}")
+    omega = check_positive("a bandwidth", omega, " (rad/s)")
     return omega * omega, 2.0 * zeta * omega

@@ -9,7 +9,6 @@ diagnostic while keeping the trajectory so far.
 from __future__ import annotations
 
 import dataclasses
-import numbers
 import time
 from typing import Callable
 
@@ -26,7 +25,7 @@ from coopdyn.simulation.diagnostics import row_diagnostics
 from coopdyn.simulation.profile import WrenchProfile
 from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
 from coopdyn.simulation.trajectory import Trajectory
-from coopdyn.state import State, check_state, check_vector
+from coopdyn.state import State, check_count, check_positive, check_state, check_vector
 
 METHODS = ("rk4", "rk45", "dop853")
 CHUNK = 250  # compiled steps between progress reports and interrupt checks (no controller)
@@ -170,14 +169,14 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
     """
     check_state(system, state)
     _check_options(method, controller, progress, projection, save_every)
-    duration, dt = _positive("duration", duration, " (s)"), _positive("dt", dt, " (s)")
-    rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
-    projection_tol = _positive("projection_tol", projection_tol, " (rad, m)")
-    failure_tol = _positive("failure_tol", failure_tol, " (rad, m)")
+    duration, dt = check_positive("duration", duration, " (s)"), check_positive("dt", dt, " (s)")
+    rtol, atol = check_positive("rtol", rtol), check_positive("atol", atol)
+    projection_tol = check_positive("projection_tol", projection_tol, " (rad, m)")
+    failure_tol = check_positive("failure_tol", failure_tol, " (rad, m)")
     n_steps = _whole_steps(duration, dt, "duration")
     profile = _profile_arrays(base_wrench)
     every = 1 if control_period is None else \
-        _whole_steps(_positive("control_period", control_period, " (s)"), dt, "control_period")
+        _whole_steps(check_positive("control_period", control_period, " (s)"), dt, "control_period")
     if controller is None and control_period is None and profile[3] is None:
         every = CHUNK          # nothing to call between steps: long compiled chunks
     kp, kd = _baumgarte(baumgarte, dt)
@@ -231,15 +230,6 @@ def _interrupted(err: BaseException) -> bool:
     return False
 
 
-def _positive(name, value, unit="") -> float:
-    """``value`` as a float, finite and > 0, or an error naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a number > 0{unit}, got {value!r}")
-    if not (np.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be finite and > 0{unit}, got {value!r}")
-    return float(value)
-
-
 def _check_options(method, controller, progress, projection, save_every) -> None:
     """Boundary checks of simulate's non-numeric options."""
     if method not in METHODS:
@@ -249,10 +239,7 @@ def _check_options(method, controller, progress, projection, save_every) -> None
             raise TypeError(f"{name} must be a callable or None, got {type(f).__name__}")
     if not isinstance(projection, (bool, np.bool_)):
         raise TypeError(f"projection must be True or False, got {projection!r}")
-    if isinstance(save_every, bool) or not isinstance(save_every, numbers.Integral):
-        raise TypeError(f"save_every must be a whole number ≥ 1, got {save_every!r}")
-    if save_every < 1:
-        raise ValueError(f"save_every must be a whole number ≥ 1, got {save_every!r}")
+    check_count("save_every", save_every)
 
 
 def _baumgarte(gains, dt) -> tuple[float, float]:
