@@ -19,13 +19,14 @@ from coopdyn._jit import is_compiled
 from coopdyn.algorithms.constrained import STATUS_OK
 from coopdyn.dynamics import check_baumgarte, forward_dynamics
 from coopdyn.kinematics import forward_kinematics
+from coopdyn.simulation import arguments as _args
 from coopdyn.simulation import divergence as _div
 from coopdyn.simulation import integrators as _int
 from coopdyn.simulation.diagnostics import row_diagnostics
 from coopdyn.simulation.profile import WrenchProfile
 from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
 from coopdyn.simulation.trajectory import Trajectory
-from coopdyn.state import State, check_count, check_positive, check_state, check_vector
+from coopdyn.state import State, check_count, check_positive, check_state
 
 METHODS = ("rk4", "rk45", "dop853")
 CHUNK = 250  # compiled steps between progress reports and interrupt checks (no controller)
@@ -55,61 +56,10 @@ def _profile_arrays(base_wrench):
     if callable(base_wrench) and not isinstance(base_wrench, WrenchProfile):
         return np.zeros(0), np.zeros((0, 6)), 0, base_wrench
     p = base_wrench if isinstance(base_wrench, WrenchProfile) else \
-        WrenchProfile.constant(_constant_wrench(base_wrench))
+        WrenchProfile.constant(_args.constant_wrench(base_wrench))
     # writeable copies of the profile's read-only arrays: a read-only array is another type
     # to the compiled loop, which would then compile a second rk4_run (about 15 s)
     return np.array(p.times), np.array(p.values), p.mode, None
-
-
-def _got(value) -> str:
-    """What a value looks like, for a message: ``shape (k,)``, or its type if not numbers."""
-    try:
-        return f"shape {np.shape(np.asarray(value, dtype=np.float64))}"
-    except (TypeError, ValueError):
-        return f"type {type(value).__name__}"
-
-
-def _floats(value):
-    """A fresh writeable float64 C array (a read-only array is another type to the compiled
-    loop), or None when ``value`` holds no numbers."""
-    try:
-        return np.array(value, dtype=np.float64, order="C")
-    except (TypeError, ValueError):
-        return None
-
-
-def _constant_wrench(value) -> np.ndarray:
-    """A constant base_wrench argument checked: (6,) finite numbers."""
-    w = _floats(value)
-    if w is None or w.shape != (6,):
-        raise ValueError("base_wrench must be None, a (6,) wrench [n; f] (N·m, N, base frame), a "
-                         f"WrenchProfile or a callable t -> (6,), got {_got(value)}")
-    return check_vector("base_wrench", w, 6)
-
-
-def _controller_output(controller, t, state, n):
-    out = controller(t, state)
-    if not (isinstance(out, (tuple, list)) and len(out) == 2):
-        size = f" of length {len(out)}" if isinstance(out, (tuple, list)) else ""
-        raise TypeError(f"a controller must return (tau, base_wrench), a tuple or list of two; "
-                        f"at t = {t:.6g} s it returned a {type(out).__name__}{size}")
-    tau = _floats(out[0])
-    fb = np.zeros(6) if out[1] is None else _floats(out[1])
-    if tau is None or fb is None or tau.shape != (n,) or fb.shape != (6,):
-        raise ValueError(f"the controller returned tau of {_got(out[0])} and base_wrench of "
-                         f"{'None' if out[1] is None else _got(out[1])} at t = {t:.6g} s; "
-                         f"expected ({n},) and (6,) or None")
-    return tau, fb
-
-
-def _profile_output(wfun, t):
-    """The base_wrench callable's value at ``t``, checked: (6,)."""
-    raw = wfun(t)
-    w = _floats(raw)
-    if w is None or w.shape != (6,):
-        raise ValueError(f"base_wrench(t) must return a (6,) wrench [n; f] (N·m, N), base frame; "
-                         f"at t = {t:.6g} s it returned {_got(raw)}")
-    return w
 
 
 class _Run:
@@ -173,10 +123,10 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
     rtol, atol = check_positive("rtol", rtol), check_positive("atol", atol)
     projection_tol = check_positive("projection_tol", projection_tol, " (rad, m)")
     failure_tol = check_positive("failure_tol", failure_tol, " (rad, m)")
-    n_steps = _whole_steps(duration, dt, "duration")
+    n_steps = _args.whole_steps(duration, dt, "duration")
     profile = _profile_arrays(base_wrench)
-    every = 1 if control_period is None else \
-        _whole_steps(check_positive("control_period", control_period, " (s)"), dt, "control_period")
+    every = 1 if control_period is None else _args.whole_steps(
+        check_positive("control_period", control_period, " (s)"), dt, "control_period")
     if controller is None and control_period is None and profile[3] is None:
         every = CHUNK          # nothing to call between steps: long compiled chunks
     kp, kd = _baumgarte(baumgarte, dt)
@@ -249,24 +199,15 @@ def _baumgarte(gains, dt) -> tuple[float, float]:
     return baumgarte_gains(dt) if gains is True else check_baumgarte(gains)
 
 
-def _whole_steps(span, dt, name) -> int:
-    k = int(round(span / dt))
-    if k < 1:
-        raise ValueError(f"{name} ({span} s) must be at least one step dt ({dt} s)")
-    if abs(k * dt - span) > 1e-9 * span:
-        raise ValueError(f"{name} ({span} s) must be a whole number of steps dt ({dt} s)")
-    return k
-
-
 def _command(controller, t, x, n, wfun):
     """The held command ``(tau, base wrench)`` at ``t``: controller plus callable profile."""
     if controller is None:
         tau, fb = np.zeros(n), np.zeros(6)
     else:
         arg = x.copy() if is_compiled(controller) else unpack_state(x, n)
-        tau, fb = _controller_output(controller, t, arg, n)
+        tau, fb = _args.controller_output(controller, t, arg, n)
     if wfun is not None:
-        fb = fb + _profile_output(wfun, t)
+        fb = fb + _args.profile_output(wfun, t)
     return tau, fb
 
 
