@@ -200,3 +200,27 @@ def unit_norm(name: str, quat: np.ndarray) -> float:
     if abs(norm - 1.0) > UNIT_QUATERNION_TOLERANCE:
         raise ValueError(f"{name} must have unit norm, got norm {norm:.9g}")
     return norm
+
+
+def float_array(value) -> np.ndarray | None:
+    """``value`` as a fresh writeable float64 C array, or None when it holds no numbers."""
+    try:
+        return np.array(value, dtype=np.float64, order="C")
+    except (TypeError, ValueError):
+        return None
+
+
+def described(value) -> str:
+    """What a value looks like, for a message: ``shape (k,)``, or its type if not numbers."""
+    a = float_array(value)
+    return f"type {type(value).__name__}" if a is None else f"shape {a.shape}"
+
+
+def check_returned(what: str, value, size: int, t: float, meaning: str = "") -> np.ndarray:
+    """What a user callable ``what`` returned at time ``t`` (s), checked: (size,) numbers
+    (``meaning`` follows the shape in the message, e.g. ``" wrench [n; f] (N·m, N)"``)."""
+    a = float_array(value)
+    if a is None or a.shape != (size,):
+        raise ValueError(f"{what} must return a ({size},){meaning}; at t = {t:.6g} s it "
+                         f"returned {described(value)}")
+    return a

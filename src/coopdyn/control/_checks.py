@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn.state import unit_norm
+from coopdyn.state import float_array, unit_norm
 
 ROTATION_TOLERANCE = 1e-6   # |RᵀR − 1| and |det R − 1| accepted for a rotation block
 
@@ -19,11 +19,10 @@ def as_array(name: str, value, shape, *, hint: str = "", scalar: bool = False) -
     ``shape`` holds ints, or a str (``"K"``) for a dimension of any length; ``scalar``
     accepts a number and broadcasts it; ``hint`` follows the expected shape in the message.
     """
-    try:
-        a = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
+    a = float_array(value)
+    if a is None:
         raise TypeError(f"{name} must be an array of numbers of shape {_shape_text(shape)}{hint}, "
-                        f"got {value!r}") from None
+                        f"got {value!r}")
     if scalar and a.ndim == 0:
         a = np.full(shape, a.item())
     if a.ndim != len(shape) or any(isinstance(d, int) and d != k for d, k in zip(shape, a.shape)):

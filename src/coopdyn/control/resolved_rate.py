@@ -19,6 +19,7 @@ from coopdyn.kinematics import (
     payload_twist,
 )
 from coopdyn.spatial import pose_error
+from coopdyn.state import check_returned
 
 
 def damped_pseudo_inverse_apply(J: np.ndarray, v: np.ndarray, damping: float,
@@ -70,7 +71,7 @@ class ResolvedRate:
         if isinstance(self.twist, PosePath):
             T_ref, V_ref, _ = self.twist.sample(t)
             return V_ref + self.gain * pose_error(self._current_pose(state), T_ref)
-        return _twist_value(self.twist(t), t)
+        return check_returned("twist(t)", self.twist(t), 6, t, " world twist [ω; v] (rad/s, m/s)")
 
     def joint_rates(self, t, state) -> np.ndarray:
         """``q̇*`` (n,) through the generalized Jacobian, damped least squares."""
@@ -97,16 +98,3 @@ class ResolvedRate:
         else:
             qdd = qdd_pref
         return inverse_dynamics(s, state, qdd).tau, None
-
-
-def _twist_value(value, t) -> np.ndarray:
-    """What the twist callable returned at ``t``, checked: (6,) numbers."""
-    try:
-        v = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        v = None
-    if v is None or v.shape != (6,):
-        got = type(value).__name__ if v is None else f"shape {v.shape}"
-        raise ValueError(f"twist(t) must return a (6,) world twist [ω; v] (rad/s, m/s); at "
-                         f"t = {t:.6g} s it returned {got}")
-    return v

@@ -5,29 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn.state import check_vector
-
-
-def described(value) -> str:
-    """What a value looks like, for a message: ``shape (k,)``, or its type if not numbers."""
-    try:
-        return f"shape {np.shape(np.asarray(value, dtype=np.float64))}"
-    except (TypeError, ValueError):
-        return f"type {type(value).__name__}"
-
-
-def floats_or_none(value):
-    """A fresh writeable float64 C array (a read-only array is another type to the compiled
-    loop), or None when ``value`` holds no numbers."""
-    try:
-        return np.array(value, dtype=np.float64, order="C")
-    except (TypeError, ValueError):
-        return None
+from coopdyn.state import check_returned, check_vector, described, float_array
 
 
 def constant_wrench(value) -> np.ndarray:
     """A constant base_wrench argument checked: (6,) finite numbers."""
-    w = floats_or_none(value)
+    w = float_array(value)
     if w is None or w.shape != (6,):
         raise ValueError("base_wrench must be None, a (6,) wrench [n; f] (N·m, N, base frame), a "
                          f"WrenchProfile or a callable t -> (6,), got {described(value)}")
@@ -41,8 +24,8 @@ def controller_output(controller, t, state, n):
         size = f" of length {len(out)}" if isinstance(out, (tuple, list)) else ""
         raise TypeError(f"a controller must return (tau, base_wrench), a tuple or list of two; "
                         f"at t = {t:.6g} s it returned a {type(out).__name__}{size}")
-    tau = floats_or_none(out[0])
-    fb = np.zeros(6) if out[1] is None else floats_or_none(out[1])
+    tau = float_array(out[0])
+    fb = np.zeros(6) if out[1] is None else float_array(out[1])
     if tau is None or fb is None or tau.shape != (n,) or fb.shape != (6,):
         raise ValueError(f"the controller returned tau of {described(out[0])} and base_wrench of "
                          f"{'None' if out[1] is None else described(out[1])} at t = {t:.6g} s; "
@@ -52,12 +35,7 @@ def controller_output(controller, t, state, n):
 
 def profile_output(wfun, t):
     """The base_wrench callable's value at ``t``, checked: (6,)."""
-    raw = wfun(t)
-    w = floats_or_none(raw)
-    if w is None or w.shape != (6,):
-        raise ValueError(f"base_wrench(t) must return a (6,) wrench [n; f] (N·m, N), base frame; "
-                         f"at t = {t:.6g} s it returned {described(raw)}")
-    return w
+    return check_returned("base_wrench(t)", wfun(t), 6, t, " wrench [n; f] (N·m, N), base frame")
 
 
 def whole_steps(span, dt, name) -> int:
