@@ -287,6 +287,28 @@ def test_a_directory_is_not_a_scenario(tmp_path):
                                             "file")
 
 
+def test_a_urdf_is_not_a_model_file(tmp_path):
+    urdf = cd.examples.directory() / "panda.urdf"
+    for command in ("check", "run"):
+        one_error_line(invoke(command, urdf), f"error: {urdf}: is an XML file (a URDF?), not a "
+                                              "YAML or JSON model or scenario", "arms[i].urdf")
+
+
+def test_paths_the_system_cannot_take(tmp_path):
+    """An unknown ``~user`` or a NUL character in a path: one line, not an internal error."""
+    for urdf, words in (("~no_such_user_xyz/arm.urdf", "cannot resolve the path"),
+                        ("arm\0.urdf", "NUL character")):
+        doc = model_doc()
+        doc["arms"][1] = {"name": "right", "urdf": urdf, "root_link": "a", "tip_link": "b"}
+        model = write(tmp_path / "m.yaml", doc)
+        one_error_line(invoke("check", model), f"error: {model}: arms[1].urdf: ", words)
+        scenario = write(tmp_path / "s.yaml", short(system=doc))
+        one_error_line(invoke("check", scenario), f"error: {scenario}: system.arms[1].urdf: ",
+                       words)
+    one_error_line(invoke("run", "--duration", FEW_STEPS, "--out", "~no_such_user_xyz/out"),
+                   "error: --out: cannot resolve the path")
+
+
 # -- 11. twist and momentum, late waypoints, plurals, no outputs -----------------------------------
 def test_twist_and_momentum_together_are_rejected(tmp_path):
     path = write(tmp_path / "s.yaml", short(initial={"base": {"twist": [0.0] * 6},

@@ -79,6 +79,19 @@ CASES = [
     ("home length", ("home",), {"left": [0.0]}, "home.left", "2 joints"),
     ("home unknown arm", ("home",), {"middle": [0.0]}, "home.middle", "names no arm"),
     ("no links", ("arms", 1, "links"), [], "arms[1].links", "at least one link"),
+    ("inertia matrix ragged", ("arms", 0, "links", 1, "inertia"), [[1, 0], [0, 1, 0], [0, 0, 1]],
+     "arms[0].links[1].inertia", "3×3 matrix of numbers"),
+    ("inertia matrix mapping entry", ("arms", 0, "links", 1, "inertia"),
+     [[{"a": 1}, 0, 0], [0, 1, 0], [0, 0, 1]], "arms[0].links[1].inertia", "must be numbers"),
+    ("inertia matrix string entry", ("payload", "inertia"), [[1, 0, 0], [0, 1, 0], [0, 0, "x"]],
+     "payload.inertia", "must be numbers, got 'x'"),
+    ("inertia matrix booleans", ("base", "inertia"), [[True, 0, 0], [0, True, 0], [0, 0, True]],
+     "base.inertia", "must be numbers, got True"),
+    ("urdf path of an unknown user", ("arms", 1), {"name": "u", "urdf": "~no_such_user_xyz/a.urdf",
+                                                   "root_link": "a", "tip_link": "b"},
+     "arms[1].urdf", "cannot resolve the path"),
+    ("urdf path with NUL", ("arms", 1), {"name": "u", "urdf": "a\0b.urdf", "root_link": "a",
+                                         "tip_link": "b"}, "arms[1].urdf", "NUL character"),
 ]
 
 
@@ -138,6 +151,44 @@ def test_direct_construction_is_checked():
         Inertia(ixx=1.0, iyy=1.0, izz=-1.0)
     with pytest.raises(cd.ModelError, match="positive"):
         Link(joint="revolute", dh=DH(), mass=0.0, inertia=Inertia(1, 1, 1))
+
+
+def test_direct_construction_checks_shapes_types_and_names():
+    """Descriptions built in Python meet the checks the file schema makes (DESIGN.md)."""
+    from coopdyn.model import DH, Arm, Base, Description, Inertia, Link, Payload, Pose
+    inertia = Inertia(ixx=0.1, iyy=0.1, izz=0.05)
+
+    def link(**changes):
+        return Link(**{"joint": "revolute", "dh": DH(d=0.1), "mass": 1.0, "inertia": inertia,
+                       **changes})
+
+    arm = Arm(name="a", links=(link(),))
+    rejected = [
+        (lambda: link(joint="Revolute"), "joint", "'revolute' or 'prismatic'"),
+        (lambda: link(joint="hinge"), "joint", "'revolute' or 'prismatic'"),
+        (lambda: link(com=(0.0, 0.0)), "com", "3 entries, got 2"),
+        (lambda: link(inertia={"ixx": 1.0}), "inertia", "an Inertia"),
+        (lambda: link(dh=(0.0, 0.1, 0.0, 0.0)), "dh", "a DH"),
+        (lambda: link(mass=True), "mass", "a number, got True"),
+        (lambda: Pose(xyz=(0.0, 0.0)), "xyz", "3 entries"),
+        (lambda: Pose(rpy=np.array(1.0)), "rpy", "a list of 3 numbers"),
+        (lambda: DH(d="0.1"), "", "must be numbers"),
+        (lambda: Arm(name="a", links=(link(),), mount=(0, 0, 0)), "mount", "a Pose"),
+        (lambda: Arm(name="a", links=({"joint": "revolute"},)), "links[0]", "a Link"),
+        (lambda: Base(mass=1.0, inertia=np.eye(3)), "inertia", "an Inertia"),
+        (lambda: Payload(mass=1.0, inertia=inertia, grasps=("a",)), "grasps[0]", "a Grasp"),
+        (lambda: Description(base=Base(fixed=True), arms=(arm,), gravity=(0.0, 0.0)), "gravity",
+         "3 entries"),
+        (lambda: Description(base={"fixed": True}, arms=(arm,)), "base", "a Base"),
+        (lambda: Description(base=Base(fixed=True), arms=(arm,), home={"a": ["x"]}), "home.a",
+         "must be numbers"),
+    ]
+    for build, field, words in rejected:
+        with pytest.raises(cd.ModelError) as info:
+            build()
+        assert info.value.field == field and words in info.value.problem, str(info.value)
+    assert Pose(xyz=np.zeros(3)).matrix.shape == (4, 4)     # arrays are sequences too
+    assert Inertia.from_matrix(np.eye(3)) == Inertia(ixx=1.0, iyy=1.0, izz=1.0)
 
 
 def test_compiled_model_is_immutable():

@@ -9,6 +9,7 @@ import yaml
 
 import coopdyn as cd
 from coopdyn.model.description import UrdfArm
+from coopdyn.model.chain import rotation_onto_z
 from coopdyn.model.urdf import urdf_chain
 from tests.pinocchio_checks import (
     check_generalized_jacobian, check_momentum, check_poses, check_velocities,
@@ -20,7 +21,7 @@ from tests.urdf_cases import (
 )
 
 CASES = [(name, seed) for name in CASE_NAMES
-         for seed in (range(3) if name.startswith(("random", "mixed3")) else range(1))]
+         for seed in (range(3) if name.startswith(("random", "mixed3", "near-z")) else range(1))]
 
 
 @pytest.fixture(params=CASES, ids=[f"{n}-seed{s}" for n, s in CASES])
@@ -136,6 +137,19 @@ def test_continuous_joints_and_defaults(tmp_path):
     np.testing.assert_array_equal(j2.axis, [0.0, 0.0, 1.0])
 
 
+def test_axes_near_z_keep_their_digits():
+    """The joint-frame rotation ``R e_z = axis`` stays a rotation to rounding for axes that
+    nearly equal ±z (``1 + cos`` loses every digit near −z)."""
+    rng = np.random.default_rng(3)
+    for scale in (0.0, 1e-12, 1e-9, 3e-8, 1e-7, 1e-5, 1e-3, 1.0):
+        for sign in (1.0, -1.0):
+            tilt = rng.normal(size=2) * scale
+            axis = np.array([tilt[0], tilt[1], sign])
+            R = rotation_onto_z(axis)
+            np.testing.assert_allclose(R.T @ R, np.eye(3), rtol=0, atol=4e-16 * 3)
+            np.testing.assert_allclose(R[:, 2], axis / np.linalg.norm(axis), rtol=0, atol=4e-16 * 3)
+
+
 def test_meshes_are_never_loaded(tmp_path):
     mesh = ('<visual><geometry><mesh filename="package://nowhere/meshes/a.dae"/></geometry>'
             '</visual>'
@@ -195,6 +209,12 @@ REJECTIONS = {
     "unparseable": ('<link name="a"', "a", "b", "urdf", ["cannot parse"]),
     "bad number": ('<link name="a"><inertial><mass value="heavy"/></inertial></link>', "a", "b",
                    "urdf", ["cannot parse"]),
+    "inertia breaks the triangle inequality": (
+        _links("a") + '<link name="b"><inertial><mass value="1"/><inertia ixx="1" iyy="0.1" '
+        'izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>' + _joint("j1", "revolute", "a", "b"),
+        "a", "b", "urdf", ["'b'", "triangle inequality"]),
+    "NaN limit": (_links("a", "b") + _joint("j1", "revolute", "a", "b").replace(
+        'lower="-1"', 'lower="nan"'), "a", "b", "urdf", ["'j1'", "non-finite <limit>"]),
     "two parents": (_links("a", "b", "c") + _joint("j1", "revolute", "a", "c")
                     + _joint("j2", "revolute", "b", "c"), "a", "c", "urdf", ["'c'", "two parent"]),
 }

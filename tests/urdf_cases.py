@@ -7,7 +7,8 @@ The URDF arms of the Pinocchio twin come from Pinocchio's own URDF parser
 - :func:`random_urdf_arm`: a seeded random URDF written to a folder, made to exercise the
   front end: general axes, ``continuous``/``prismatic`` joints, fixed joints before, between
   and after the moving ones, inertial frames with rpy, links lumped through fixed joints,
-  side branches (rigid ones lumped, moving ones ignored), mass above ``root_link`` (ignored).
+  side branches (rigid ones lumped, moving ones ignored), mass above ``root_link`` (ignored);
+  with ``near_z``, joint axes within 1e-9…1e-3 rad of ±z.
 - :func:`make_urdf_case`: like :func:`tests.systems.make_case` (closure by construction,
   rates in the null space of Pinocchio's closure Jacobian) for any description.
 - :func:`build_case`: a named case (see :data:`CASE_NAMES`) → :class:`tests.systems.Case`
@@ -68,12 +69,15 @@ def _link(name: str, body: str = "") -> str:
     return f'<link name="{name}">{body}</link>'
 
 
-def _joint(rng, name: str, kind: str, parent: str, child: str) -> str:
+def _joint(rng, name: str, kind: str, parent: str, child: str, near_z: bool = False) -> str:
     extra = ""
     if kind != "fixed":
         axis = rng.normal(size=3) * rng.uniform(0.5, 3.0)  # not unit: the parsers normalize
         if rng.random() < 0.4:
             axis = np.eye(3)[rng.integers(3)] * rng.choice([-1.0, 1.0])
+        if near_z:  # within 1e-9…1e-3 rad of ±z, as CAD exports write them
+            tilt = rng.normal(size=2) * 10.0 ** rng.uniform(-9, -3)
+            axis = np.array([tilt[0], tilt[1], rng.choice([-1.0, 1.0])])
         if rng.random() < 0.15:  # URDF's default axis, (1, 0, 0)
             extra = ""
         else:
@@ -84,8 +88,9 @@ def _joint(rng, name: str, kind: str, parent: str, child: str) -> str:
             f'<child link="{child}"/>{origin}{extra}</joint>')
 
 
-def random_urdf(rng, n_moving: int) -> str:
-    """A random URDF robot; the arm is ``root`` → ``tip`` with ``n_moving`` moving joints."""
+def random_urdf(rng, n_moving: int, near_z: bool = False) -> str:
+    """A random URDF robot; the arm is ``root`` → ``tip`` with ``n_moving`` moving joints
+    (``near_z``: their axes all nearly ±z)."""
     parts = [_link("world", _inertial(rng)), _link("root", _inertial(rng)),
              _joint(rng, "world_to_root", "fixed", "world", "root"),
              _link("root_side", _inertial(rng)),
@@ -96,7 +101,8 @@ def random_urdf(rng, n_moving: int) -> str:
             parts += [_link(f"v{i}"), _joint(rng, f"to_v{i}", "fixed", parent, f"v{i}")]
             parent = f"v{i}"
         kind = rng.choice(["revolute", "continuous", "prismatic"], p=[0.5, 0.25, 0.25])
-        parts += [_link(f"l{i}", _inertial(rng)), _joint(rng, f"j{i}", kind, parent, f"l{i}")]
+        parts += [_link(f"l{i}", _inertial(rng)),
+                  _joint(rng, f"j{i}", kind, parent, f"l{i}", near_z)]
         parent = f"l{i}"
         if rng.random() < 0.5:  # a rigid side link: lumped into l{i}
             parts += [_link(f"s{i}", _inertial(rng)),
@@ -110,10 +116,11 @@ def random_urdf(rng, n_moving: int) -> str:
     return '<?xml version="1.0"?>\n<robot name="random">\n' + "\n".join(parts) + "\n</robot>\n"
 
 
-def random_urdf_arm(rng, name: str, n_moving: int, directory: str | Path) -> UrdfArm:
+def random_urdf_arm(rng, name: str, n_moving: int, directory: str | Path,
+                    near_z: bool = False) -> UrdfArm:
     """Write :func:`random_urdf` into ``directory`` and return an arm using it."""
     path = Path(directory) / f"{name}_{rng.integers(1 << 62)}.urdf"
-    path.write_text(random_urdf(rng, n_moving))
+    path.write_text(random_urdf(rng, n_moving, near_z))
     return UrdfArm(name=name, urdf=str(path), root_link="root", tip_link="tip",
                    mount=random_pose(rng, 0.6), tool=random_pose(rng, 0.2))
 
@@ -169,13 +176,15 @@ def case_description(name: str, rng, directory: str | Path, *,
                            random_urdf_arm(rng, "rand", 5, directory)],
         "random": lambda: [random_urdf_arm(rng, "r0", 6, directory),
                            random_urdf_arm(rng, "r1", 7, directory)],
+        "near-z": lambda: [random_urdf_arm(rng, "z0", 6, directory, near_z=True),
+                           random_urdf_arm(rng, "z1", 5, directory, near_z=True)],
     }[name.split(":")[0]]()
     base = name.split(":")[1] if ":" in name else "light"
     return describe(rng, arms, base=base, gravity=gravity, payload=not name.endswith("free"))
 
 
 CASE_NAMES = ("panda", "panda-hand", "ur5", "ur5-world:fixed", "mixed", "mixed:heavy", "mixed3",
-              "random", "random:fixed", "panda:light:free")
+              "random", "random:fixed", "near-z", "panda:light:free")
 
 
 def build_case(name: str, seed: int = 0, directory: str | Path | None = None, *,

@@ -205,10 +205,11 @@ def results_folder(out: str | None, s) -> Path:
     """The ``--out`` folder (default ``results/<name>``), checked and created before the run
     (not created when the scenario writes no file)."""
     from coopdyn.model.errors import ModelError
+    from coopdyn.model.schema import user_path
 
     if out is not None and not out.strip():
         raise ModelError("empty path", field="--out")
-    folder = Path(out).expanduser() if out is not None else Path("results") / s.name
+    folder = user_path(out, field="--out") if out is not None else Path("results") / s.name
     if folder.exists() and not folder.is_dir():
         raise ModelError(f"{folder} is a file, not a directory", field="--out")
     if not s.spec.outputs.files:

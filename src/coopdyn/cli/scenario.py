@@ -24,7 +24,7 @@ from coopdyn.cli import schema
 from coopdyn.cli.controllers import build_controller
 from coopdyn.cli.joints import arm_values
 from coopdyn.model.errors import ModelError
-from coopdyn.model.schema import parse_description, read_document, resolve_paths
+from coopdyn.model.schema import parse_description, read_document, resolve_paths, user_path
 from coopdyn.spatial import rotation_to_quat, rpy_to_rotation
 
 MODEL_SUFFIXES = (".yaml", ".yml", ".json")
@@ -83,7 +83,7 @@ def scenario_path(ref: str | Path | None) -> Path:
 def shipped_path(ref: str | Path, what: str, models: bool = False) -> Path | None:
     """``ref`` as a file: a path, else the name of a shipped scenario (or, with
     ``models``, of an example model); None when it is neither, ModelError for a directory."""
-    path, name = Path(ref).expanduser(), str(ref)
+    path, name = user_path(ref, source=str(ref)), str(ref)
     if path.is_file():
         return path
     if not path.suffix and name in scenarios.names():
@@ -165,14 +165,14 @@ def load_system_field(value: str | dict, scenario_file: Path) -> cd.System:
     example name (:func:`coopdyn.examples.names`), or an inline model mapping."""
     if isinstance(value, dict):
         source = str(scenario_file)
-        data = resolve_paths(value, scenario_file.parent)
+        data = resolve_paths(value, scenario_file.parent, source=source, prefix="system")
         description = parse_description(data, source=source, prefix="system")
         try:
             return cd.System(description, source=source)
         except ModelError as err:
             raise err.located(source=source, prefix="system") from None
     if Path(value).suffix.lower() in MODEL_SUFFIXES:
-        model = (scenario_file.parent / Path(value).expanduser()).resolve()
+        model = user_path(value, scenario_file.parent, field="system")
         if not model.is_file():
             kind = "is a directory, not a model file" if model.is_dir() else "no such model file"
             raise ModelError(f"{kind}: {model}", field="system")

@@ -42,17 +42,20 @@ class Chain:
 
 
 def rotation_onto_z(axis: np.ndarray) -> np.ndarray:
-    """A rotation ``R`` (3, 3) with ``R e_z = axis`` (unit): the least rotation that does it."""
+    """A rotation ``R`` (3, 3) with ``R e_z = axis`` (unit): the least rotation that does it.
+
+    Rodrigues about ``k = e_z × a`` (``|k| = sin``): ``R = 1 + K + K² (1 − cos)/sin²``, with
+    ``(1 − cos)/sin² = 1/(1 + cos)`` written as ``(1 − cos)/|k|²`` when ``cos < 0``, so that an
+    axis near −z keeps its digits (``1 + cos`` would be all rounding there).
+    """
     a = np.asarray(axis, float) / np.linalg.norm(axis)
-    z = np.array([0.0, 0.0, 1.0])
-    c = float(a @ z)
-    if c > 1.0 - 1e-15:
-        return np.eye(3)
-    if c < -1.0 + 1e-15:
-        return np.diag([1.0, -1.0, -1.0])          # half a turn about x
-    k = np.cross(z, a)
+    c = float(a[2])
+    k = np.array([-a[1], a[0], 0.0])                # e_z × a
+    s2 = float(k @ k)
+    if s2 == 0.0:
+        return np.eye(3) if c > 0.0 else np.diag([1.0, -1.0, -1.0])  # half a turn about x
     K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + K + K @ K / (1.0 + c)        # Rodrigues with sin = |k|, 1 − cos = |k|²/(1 + c)
+    return np.eye(3) + K + K @ K * ((1.0 / (1.0 + c)) if c >= 0.0 else (1.0 - c) / s2)
 
 
 def _rotation4(R: np.ndarray) -> np.ndarray:

@@ -9,8 +9,9 @@ whether the description comes from a file or from Python.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal, Union, get_args
 
 import numpy as np
 from pydantic import BeforeValidator, ConfigDict, Discriminator, Tag
@@ -22,14 +23,51 @@ _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False)
 Vec3 = tuple[float, float, float]
 
 
+def _is_number(value) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def _require_finite(name: str, *values: float) -> None:
+    """Every value a finite real number (a bool is no number), as fields from Python may not be."""
+    bad = next((v for v in values if not _is_number(v)), None)
+    if bad is not None:
+        raise ModelError(f"must be numbers, got {bad!r}", field=name)
     if not all(math.isfinite(v) for v in values):
         raise ModelError("must be finite numbers", field=name)
 
 
+def _length(value) -> int | None:
+    """``len(value)`` for a sequence (list, tuple, array), None for anything else."""
+    if isinstance(value, (str, bytes, dict)):
+        return None
+    try:
+        return len(value)
+    except TypeError:
+        return None
+
+
+def _require_vector(name: str, value, size: int | None = 3) -> None:
+    """``value`` a sequence of ``size`` (any, for None) finite numbers."""
+    count = _length(value)
+    if count is None:
+        what = f"{size} numbers" if size else "numbers"
+        raise ModelError(f"must be a list of {what}, got {value!r}", field=name)
+    if size is not None and count != size:
+        raise ModelError(f"must have {size} entries, got {count}", field=name)
+    _require_finite(name, *value)
+
+
 def _require_positive(name: str, value: float) -> None:
+    if not _is_number(value):
+        raise ModelError(f"must be a number, got {value!r}", field=name)
     if not (math.isfinite(value) and value > 0.0):
         raise ModelError(f"must be positive, got {value}", field=name)
+
+
+def _require_type(name: str, value, kind: type | tuple[type, ...], what: str) -> None:
+    """A nested field of the right class (the file schema builds them; Python callers may not)."""
+    if not isinstance(value, kind):
+        raise ModelError(f"must be {what}, got {type(value).__name__}", field=name)
 
 
 @dataclass(frozen=True)
@@ -41,8 +79,8 @@ class Pose:
     rpy: Vec3 = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        _require_finite("xyz", *self.xyz)
-        _require_finite("rpy", *self.rpy)
+        _require_vector("xyz", self.xyz)
+        _require_vector("rpy", self.rpy)
 
     @property
     def matrix(self) -> np.ndarray:
@@ -73,10 +111,9 @@ class Inertia:
         moments = np.linalg.eigvalsh(self.matrix)
         if moments[0] <= 0.0:
             raise ModelError(f"is not positive definite (principal moments {_fmt(moments)})")
-        a, b, c = moments
-        if c > a + b + 1e-12 * c:
-            raise ModelError(f"breaks the triangle inequality (principal moments {_fmt(moments)}: "
-                             f"{c:.6g} > {a:.6g} + {b:.6g})")
+        problem = triangle_violation(moments, 1e-12)
+        if problem:
+            raise ModelError(problem)
 
     @property
     def matrix(self) -> np.ndarray:
@@ -88,11 +125,10 @@ class Inertia:
     @classmethod
     def from_matrix(cls, matrix) -> "Inertia":
         """From a symmetric 3×3 matrix (kg·m²)."""
-        I = np.asarray(matrix, float)
-        if I.shape != (3, 3):
-            raise ModelError(f"must be a 3×3 matrix, got shape {I.shape}")
-        if not np.all(np.isfinite(I)):
-            raise ModelError("must be finite numbers")
+        if _length(matrix) != 3 or any(_length(row) != 3 for row in matrix):
+            raise ModelError("must be a 3×3 matrix of numbers (three rows of three)")
+        _require_finite("", *(v for row in matrix for v in row))
+        I = np.array([[float(v) for v in row] for row in matrix])
         if not np.allclose(I, I.T, rtol=1e-12, atol=1e-12 * float(np.abs(I).max())):
             raise ModelError("is not symmetric")
         return cls(ixx=I[0, 0], iyy=I[1, 1], izz=I[2, 2], ixy=I[0, 1], ixz=I[0, 2], iyz=I[1, 2])
@@ -100,6 +136,17 @@ class Inertia:
 
 def _fmt(values) -> str:
     return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
+
+
+def triangle_violation(moments, rtol: float) -> str | None:
+    """What is wrong with principal moments ``moments`` (3,) ascending (kg·m²) that break the
+    triangle inequality ``c ≤ a + b`` (a negative second moment of mass) by more than ``rtol c``;
+    None when they keep it."""
+    a, b, c = moments
+    if c > a + b + rtol * c:
+        return (f"breaks the triangle inequality (principal moments {_fmt(moments)}: "
+                f"{c:.6g} > {a:.6g} + {b:.6g})")
+    return None
 
 
 def _inertia_input(value):
@@ -141,6 +188,10 @@ class Limits:
     effort: float | None = None
 
     def __post_init__(self):
+        for name in ("lower", "upper"):
+            value = getattr(self, name)
+            if value is not None and not (_is_number(value) and not math.isnan(value)):
+                raise ModelError(f"must be a number, got {value!r}", field=name)
         if self.lower is not None and self.upper is not None and not self.lower < self.upper:
             raise ModelError(f"lower ({self.lower}) must be below upper ({self.upper})")
         for name in ("velocity", "effort"):
@@ -169,8 +220,13 @@ class Link:
     name: str | None = None
 
     def __post_init__(self):
+        if self.joint not in get_args(JointType):
+            raise ModelError(f"must be 'revolute' or 'prismatic', got {self.joint!r}", field="joint")
+        _require_type("dh", self.dh, DH, "a DH")
         _require_positive("mass", self.mass)
-        _require_finite("com", *self.com)
+        _require_type("inertia", self.inertia, Inertia, "an Inertia (or Inertia.from_matrix)")
+        _require_vector("com", self.com)
+        _require_type("limits", self.limits, (Limits, type(None)), "Limits or None")
 
 
 @dataclass(frozen=True)
@@ -192,6 +248,14 @@ class Arm:
             raise ModelError("must not be empty", field="name")
         if not self.links:
             raise ModelError("an arm needs at least one link", field="links")
+        for i, link in enumerate(self.links):
+            _require_type(f"links[{i}]", link, Link, "a Link")
+        _check_poses(self)
+
+
+def _check_poses(arm) -> None:
+    _require_type("mount", arm.mount, Pose, "a Pose")
+    _require_type("tool", arm.tool, Pose, "a Pose")
 
 
 @dataclass(frozen=True)
@@ -213,6 +277,9 @@ class UrdfArm:
     def __post_init__(self):
         if not self.name:
             raise ModelError("must not be empty", field="name")
+        for name in ("urdf", "root_link", "tip_link"):
+            _require_type(name, getattr(self, name), str, "a string")
+        _check_poses(self)
 
 
 def _arm_kind(value) -> str:
@@ -239,7 +306,7 @@ class Base:
     inertia: InertiaInput | None = None
 
     def __post_init__(self):
-        _require_finite("com", *self.com)
+        _require_vector("com", self.com)
         if self.fixed:
             return
         if self.mass is None:
@@ -247,6 +314,7 @@ class Base:
         _require_positive("mass", self.mass)
         if self.inertia is None:
             raise ModelError("a floating base needs an inertia", field="inertia")
+        _require_type("inertia", self.inertia, Inertia, "an Inertia (or Inertia.from_matrix)")
 
 
 @dataclass(frozen=True)
@@ -259,8 +327,8 @@ class Grasp:
     rpy: Vec3 = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
-        _require_finite("xyz", *self.xyz)
-        _require_finite("rpy", *self.rpy)
+        _require_vector("xyz", self.xyz)
+        _require_vector("rpy", self.rpy)
 
     @property
     def pose(self) -> Pose:
@@ -279,8 +347,11 @@ class Payload:
 
     def __post_init__(self):
         _require_positive("mass", self.mass)
+        _require_type("inertia", self.inertia, Inertia, "an Inertia (or Inertia.from_matrix)")
         if not self.grasps:
             raise ModelError("a payload needs one grasp per arm", field="grasps")
+        for i, grasp in enumerate(self.grasps):
+            _require_type(f"grasps[{i}]", grasp, Grasp, "a Grasp")
 
 
 @dataclass(frozen=True)
@@ -300,22 +371,25 @@ class Description:
     home: dict[str, tuple[float, ...]] | None = None
 
     def __post_init__(self):
-        _require_finite("gravity", *self.gravity)
+        _require_type("base", self.base, Base, "a Base")
+        _require_vector("gravity", self.gravity)
         if not self.arms:
             raise ModelError("a system needs at least one arm", field="arms")
         seen: dict[str, int] = {}
         for i, arm in enumerate(self.arms):
+            _require_type(f"arms[{i}]", arm, (Arm, UrdfArm), "an Arm or a UrdfArm")
             if arm.name in seen:
                 raise ModelError(f"duplicate arm name {arm.name!r} (also arms[{seen[arm.name]}])",
                                  field=f"arms[{i}].name")
             seen[arm.name] = i
+        _require_type("payload", self.payload, (Payload, type(None)), "a Payload or None")
         if self.payload is not None:
             _check_grasps(self.payload.grasps, seen)
         for name, q in (self.home or {}).items():
             if name not in seen:
                 raise ModelError(f"names no arm: {name!r} (arms are {sorted(seen)})",
                                  field=f"home.{name}")
-            _require_finite(f"home.{name}", *q)
+            _require_vector(f"home.{name}", q, None)
 
 
 def _check_grasps(grasps: tuple[Grasp, ...], arm_index: dict[str, int]) -> None:

@@ -17,7 +17,7 @@ import yaml
 from pydantic import TypeAdapter, ValidationError
 
 from coopdyn.model.description import Description
-from coopdyn.model.errors import ModelError, format_location
+from coopdyn.model.errors import ModelError, format_location, join_path
 
 _ADAPTER = TypeAdapter(Description)
 _UNION_TAGS = {"dh-arm", "urdf-arm"}  # discriminator tags pydantic inserts into locations
@@ -78,6 +78,9 @@ def read_document(path: str | Path) -> dict[str, Any]:
     except UnicodeDecodeError as err:
         raise ModelError(f"not valid UTF-8 text (byte 0x{data[err.start]:02x} at offset "
                          f"{err.start})", source=str(path)) from None
+    if path.suffix.lower() in (".urdf", ".xml", ".xacro", ".sdf") or text.lstrip().startswith("<"):
+        raise ModelError("is an XML file (a URDF?), not a YAML or JSON model or scenario; a model "
+                         "file names a URDF in an arm's urdf field (arms[i].urdf)", source=str(path))
     is_json = path.suffix.lower() == ".json"
     try:
         doc = json.loads(text, object_pairs_hook=_unique_pairs) if is_json else \
@@ -96,16 +99,35 @@ def _one_line(err: Exception) -> str:
     return " ".join(str(err).split())
 
 
-def resolve_paths(data: dict[str, Any], base_dir: Path) -> dict[str, Any]:
-    """Copy of ``data`` with each relative arm ``urdf:`` path made absolute against ``base_dir``."""
+def user_path(text: str | Path, base_dir: Path | None = None, *, field: str = "",
+              source: str | None = None) -> Path:
+    """``text`` as a path: ``~`` expanded, and a relative path made absolute against
+    ``base_dir`` (None: left relative). ModelError (at ``field``) for a path the system
+    cannot take: a NUL character, an unknown ``~user``."""
+    if "\0" in str(text):
+        raise ModelError(f"the path {str(text)!r} contains a NUL character", field=field,
+                         source=source)
+    try:
+        path = Path(text).expanduser()
+        return path if base_dir is None or path.is_absolute() else (base_dir / path).resolve()
+    except (RuntimeError, OSError, ValueError) as err:
+        raise ModelError(f"cannot resolve the path {str(text)!r} ({err})", field=field,
+                         source=source) from None
+
+
+def resolve_paths(data: dict[str, Any], base_dir: Path, *, source: str | None = None,
+                  prefix: str = "") -> dict[str, Any]:
+    """Copy of ``data`` with each relative arm ``urdf:`` path made absolute against ``base_dir``
+    (errors name ``source`` and the field under ``prefix``)."""
     arms = data.get("arms")
     if not isinstance(arms, list):
         return data
     resolved = []
-    for arm in arms:
+    for i, arm in enumerate(arms):
         if isinstance(arm, dict) and isinstance(arm.get("urdf"), str):
-            path = Path(arm["urdf"]).expanduser()
-            arm = {**arm, "urdf": str(path if path.is_absolute() else (base_dir / path).resolve())}
+            path = user_path(arm["urdf"], base_dir, field=join_path(prefix, f"arms[{i}].urdf"),
+                             source=source)
+            arm = {**arm, "urdf": str(path)}
         resolved.append(arm)
     return {**data, "arms": resolved}
 

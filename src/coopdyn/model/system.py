@@ -42,7 +42,8 @@ class System:
         Relative ``urdf:`` paths resolve against ``base_dir`` (default: the working directory).
         """
         if isinstance(data, dict):
-            data = resolve_paths(data, Path(base_dir) if base_dir is not None else Path.cwd())
+            data = resolve_paths(data, Path(base_dir) if base_dir is not None else Path.cwd(),
+                                 source=source)
         return cls(parse_description(data, source=source), source=source)
 
     @classmethod

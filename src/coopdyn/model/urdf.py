@@ -21,8 +21,10 @@ How the chain is built:
 - A moving body whose lumped mass is zero is rejected: the joint-space inertia would be
   singular. Massless links (no ``<inertial>``, e.g. ``tool0`` or a TCP frame) are fine
   when attached by fixed joints.
+- Each ``<inertial>`` must be positive semi-definite and keep the triangle inequality of its
+  principal moments (to 1e-6 relative: printed values are rounded).
 - Limits: ``lower ≥ upper`` (URDF's default ``0, 0``) means no position limit; a missing or
-  non-positive velocity or effort means no such limit.
+  non-positive velocity or effort means no such limit; a NaN or infinite value is rejected.
 """
 
 from __future__ import annotations
@@ -34,12 +36,13 @@ import numpy as np
 
 from coopdyn.model.chain import Chain, ChainJoint
 from coopdyn.model.compiled import PRISMATIC, REVOLUTE
-from coopdyn.model.description import UrdfArm
+from coopdyn.model.description import UrdfArm, triangle_violation
 from coopdyn.model.errors import ModelError
 from coopdyn.spatial import homogeneous, rpy_to_rotation
 
 _MOVING = {"revolute": REVOLUTE, "continuous": REVOLUTE, "prismatic": PRISMATIC}
 _DEFAULT_AXIS = (1.0, 0.0, 0.0)  # URDF's default <axis>
+_TRIANGLE_RTOL = 1e-6  # principal moments printed to a few digits may break it by rounding
 
 
 def urdf_chain(arm: UrdfArm) -> Chain:
@@ -63,7 +66,7 @@ def urdf_chain(arm: UrdfArm) -> Chain:
         joints.append(ChainJoint(
             name=f"{arm.name}/{joint.name}", joint_type=_MOVING[joint.type], placement=T,
             axis=_axis(joint, arm.urdf), mass=mass, com=com, inertia=inertia,
-            limits=_limits(joint)))
+            limits=_limits(joint, arm.urdf)))
         T = np.eye(4)
     if not joints:
         raise ModelError(f"{arm.urdf}: no movable joint between root_link {arm.root_link!r} and "
@@ -194,9 +197,13 @@ def _lumped(robot, children_of, joint, urdf: str):
                 and np.all(np.isfinite(F))):
             raise ModelError(f"{urdf}: link {name!r} has a negative or non-finite mass or "
                              "inertia", field="urdf")
-        if np.linalg.eigvalsh(I)[0] < -1e-9 * max(float(np.trace(I)), 1e-300):
+        moments = np.linalg.eigvalsh(I)
+        if moments[0] < -1e-9 * max(float(np.trace(I)), 1e-300):
             raise ModelError(f"{urdf}: the inertia of link {name!r} is not positive "
                              "semi-definite", field="urdf")
+        problem = triangle_violation(moments, _TRIANGLE_RTOL)
+        if problem:
+            raise ModelError(f"{urdf}: the inertia of link {name!r} {problem}", field="urdf")
         parts.append((m, F[:3, 3], F[:3, :3] @ I @ F[:3, :3].T))
     mass = sum(m for m, _, _ in parts)
     if not mass > 0.0:
@@ -221,12 +228,16 @@ def _inertia_matrix(inertia) -> np.ndarray:
                      [inertia.ixz, inertia.iyz, inertia.izz]], float)
 
 
-def _limits(joint) -> tuple[float, float, float, float]:
+def _limits(joint, urdf: str) -> tuple[float, float, float, float]:
     """``(lower, upper, velocity, effort)``, ``±inf`` where URDF gives none (see module doc)."""
     limit = joint.limit
     lower, upper, velocity, effort = -np.inf, np.inf, np.inf, np.inf
     if limit is None:
         return lower, upper, velocity, effort
+    given = [v for v in (limit.lower, limit.upper, limit.velocity, limit.effort) if v is not None]
+    if not all(math.isfinite(v) for v in given):
+        raise ModelError(f"{urdf}: joint {joint.name!r} has a non-finite <limit> value",
+                         field="urdf")
     if joint.type != "continuous" and limit.lower is not None and limit.upper is not None \
             and limit.lower < limit.upper:
         lower, upper = float(limit.lower), float(limit.upper)
