@@ -149,3 +149,35 @@ def test_arm_indices_may_be_numpy_integers(servicer):
     assert s.joint_slice(np.int64(1)) == s.joint_slice(1) == s.joint_slice(s.arm_names[1])
     with pytest.raises(IndexError):
         s.joint_slice(np.int64(2))
+
+
+def test_state_from_vector_checks_as_state_does(servicer):
+    s, st = servicer
+    x = st.vector.copy()
+    x[3:7] = [0.0, 0.0, 0.0, 2.0]
+    with pytest.raises(ValueError, match="base_quaternion must have unit norm, got norm 2"):
+        cd.State.from_vector(x)
+    x[3:7] = 0.0
+    with pytest.raises(ValueError, match="unit norm, got norm 0"):
+        cd.State.from_vector(x)
+    for size in (5, 12, 14):           # 5 = 13 + 2·(−4): no negative joint count
+        with pytest.raises(ValueError, match="13 \\+ 2n entries"):
+            cd.State.from_vector(np.zeros(size))
+    x = st.vector.copy()
+    x[3:7] *= 1.0 + 1e-9                # within the tolerance: normalised, as State does
+    assert cd.State.from_vector(x).base_quaternion @ cd.State.from_vector(x).base_quaternion == \
+        pytest.approx(1.0, abs=1e-15)
+
+
+def test_trajectory_csv_names_and_rows_are_checked(servicer, tmp_path):
+    s, st = servicer
+    tr = cd.simulate(s, st, duration=0.003, dt=1e-3)
+    for names, message in ((dict(joint_names=["a", "b"]), "joint_names must have 14 entries, got 2"),
+                           (dict(arm_names=["x"]), "arm_names must have 2 entries, got 1")):
+        with pytest.raises(ValueError, match=message):
+            tr.to_csv(tmp_path / "t.csv", **names)
+    assert not (tmp_path / "t.csv").exists()
+    one = tr.slice(2)
+    assert len(one) == 1 and one.t[0] == tr.t[2] and tr.slice(np.int64(-1)).t[0] == tr.t[-1]
+    with pytest.raises(TypeError, match="a slice, an integer or a 1-D index array"):
+        tr.slice(np.zeros((2, 2), dtype=int))

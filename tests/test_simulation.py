@@ -197,6 +197,56 @@ def test_a_nan_stops_the_run_and_keeps_the_trajectory():
     assert 40 < len(tr) <= 52 and np.all(np.isfinite(tr.q))
 
 
+def test_an_exception_in_a_callable_keeps_the_trajectory_with_it():
+    system, state = _moving_example()
+    n = system.n_joints
+
+    def dropout(t, s):
+        if t > 0.0045:
+            raise RuntimeError("sensor dropout")
+        return np.zeros(n), None
+
+    def thruster(t):
+        if t > 0.0075:
+            raise KeyError("valve")
+        return np.zeros(6)
+
+    for kwargs, kind, t_fail, rows in ((dict(controller=dropout), RuntimeError, "0.005", 5),
+                                       (dict(base_wrench=thruster), KeyError, "0.008", 8)):
+        with pytest.raises(kind) as info:
+            cd.simulate(system, state, duration=0.02, dt=1e-3, **kwargs)
+        tr = info.value.trajectory
+        assert tr.status == "error" and f"{kind.__name__} raised at t = {t_fail} s" in tr.message
+        assert len(tr) == rows and np.all(np.isfinite(tr.q))
+        assert f"stopped at t = {t_fail} s" in info.value.__notes__[0]
+
+
+def test_the_last_row_holds_the_command_between_control_instants():
+    """The controller is called every control_period, never at the end off its schedule."""
+    import numba
+    system, state = _moving_example()
+    n = system.n_joints
+    calls = []
+
+    def ramp(t, s):
+        calls.append(t)
+        return np.full(n, t), None
+
+    compiled = numba.njit(lambda t, x: (np.full(n, t), np.zeros(6)))
+    for duration, instants in ((0.010, [0.0, 0.003, 0.006, 0.009]),   # ends between instants
+                               (0.009, [0.0, 0.003, 0.006, 0.009])):  # ends on one
+        calls.clear()
+        tr = cd.simulate(system, state, duration=duration, dt=1e-3, controller=ramp,
+                         control_period=3e-3)
+        np.testing.assert_allclose(calls, instants, rtol=0, atol=1e-15)
+        held = np.floor(tr.t / 3e-3 + 1e-9) * 3e-3
+        np.testing.assert_allclose(tr.tau[:, 0], held, rtol=0, atol=1e-15)
+        inside = cd.simulate(system, state, duration=duration, dt=1e-3, controller=compiled,
+                             control_period=3e-3)
+        np.testing.assert_array_equal(inside.tau, tr.tau)
+        assert_rel(inside.qdd, tr.qdd, rtol=1e-12, what="qdd")
+
+
 def _kick(system, base_wrench=None):
     """A torque step far too large for the step: the integration breaks down after t = 0.1 s."""
     return lambda t, s: (np.full(system.n_joints, 5e4 if t >= 0.1 else 0.0), base_wrench)
@@ -376,7 +426,8 @@ def test_a_compiled_controller_of_the_wrong_size_is_refused():
     n = system.n_joints
     late = numba.njit(lambda t, x: (np.zeros(n if t < 0.0045 else n + 1), np.zeros(6)))
     tr = cd.simulate(system, state, duration=0.02, dt=1e-3, controller=late)
-    assert tr.status == "controller" and "wrong size" in tr.message and len(tr) == 5
+    assert tr.status == "controller" and "wrong size at t = 0.005 s" in tr.message
+    assert len(tr) == 5 and tr.t[-1] == pytest.approx(0.004)
 
 
 @pytest.mark.parametrize("name", ["dual_arm_servicer", "three_arm_servicer", "single_arm_servicer",

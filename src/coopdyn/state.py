@@ -106,14 +106,14 @@ class State:
 
     @classmethod
     def from_vector(cls, x) -> "State":
-        """The state of a packed vector ``[p_b (3), quat_b (4), V_b (6), q (n), q̇ (n)]``."""
+        """The state of a packed vector ``[p_b (3), quat_b (4), V_b (6), q (n), q̇ (n)]``, checked
+        as :class:`State` checks its fields (the quaternion of unit norm within
+        :data:`UNIT_QUATERNION_TOLERANCE`, then normalised)."""
         x = np.asarray(x, dtype=np.float64)
-        n = (x.shape[0] - 13) // 2
-        if x.ndim != 1 or x.shape[0] != 13 + 2 * n:
+        if x.ndim != 1 or x.shape[0] < 13 or (x.shape[0] - 13) % 2:
             raise ValueError(f"a state vector has 13 + 2n entries, got shape {x.shape}")
-        quat = x[3:7]
-        quat = quat / np.sqrt(quat @ quat)
-        return cls(base_position=x[0:3], base_quaternion=quat, base_twist=x[7:13],
+        n = (x.shape[0] - 13) // 2
+        return cls(base_position=x[0:3], base_quaternion=x[3:7], base_twist=x[7:13],
                    q=x[13:13 + n], qd=x[13 + n:])
 
     @functools.cached_property

@@ -74,9 +74,11 @@ class _Run:
         self.FE = np.empty((n_steps + 1, m.n_arms, 6))
         self.FB = np.empty((n_steps + 1, 6))
         self.TAU = np.zeros((n_steps + 1, m.n_joints))
+        self.command = np.zeros(m.n_joints + 6)   # the held [tau; base wrench] of the last call
         self.rows = 0
         self.status = _int.OK
         self.interrupted = False
+        self.error = ""                            # what a user callable raised, with its time
 
 
 def simulate(system, state: State, duration: float, dt: float = 1e-3,
@@ -115,7 +117,9 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
     base_wrench callable when their output was not finite), a closure that projection cannot
     restore, or a constraint that turns singular stops the run: the returned trajectory then
     has ``status`` set and a one-line ``message``, and ends at the last good state. Ctrl-C
-    returns what was computed with ``status == "interrupted"``.
+    returns what was computed with ``status == "interrupted"``. An exception raised by the
+    controller or a ``base_wrench`` callable propagates unchanged, with the trajectory up to the
+    call that raised it as its ``trajectory`` attribute (status ``"error"``).
     """
     check_state(system, state)
     _check_options(method, controller, progress, projection, save_every)
@@ -130,6 +134,40 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
     if controller is None and control_period is None and profile[3] is None:
         every = CHUNK          # nothing to call between steps: long compiled chunks
     kp, kd = _baumgarte(baumgarte, dt)
+    x0, opts = _initial(system, state, kp, kd, projection, projection_tol, failure_tol)
+    meta = dict(system=system.name, method=method, dt=dt, duration=duration, steps=n_steps,
+                control_period=every * dt if controller is not None else None,
+                projection=projection, baumgarte=[kp, kd], controller=_controller_name(controller))
+    drift_tol = _div.DRIFT_TOLERANCE if method == "rk4" else max(_div.DRIFT_TOLERANCE, 1e3 * rtol)
+    run = _Run(system, n_steps)
+    wall = time.perf_counter()
+
+    def trajectory() -> Trajectory:
+        return _trajectory(system, run, dt, save_every, controller, profile[3],
+                           {**meta, "wall_time": time.perf_counter() - wall}, drift_tol)
+
+    try:
+        x = _loop(system, run, x0, dt, n_steps, every, controller, profile, opts, progress,
+                  method, rtol, atol)
+    except (KeyboardInterrupt, SystemError) as err:
+        # Ctrl-C that lands while a kernel runs surfaces as a SystemError caused by it
+        if not isinstance(err, KeyboardInterrupt) and not _interrupted(err):
+            raise
+        run.interrupted = True
+        x = run.X[run.rows - 1] if run.rows else x0
+    except Exception as err:
+        t = run.rows * dt
+        run.error = f"{type(err).__name__} raised at t = {t:.6g} s: {err}"
+        _keep_with(err, trajectory(), t)
+        raise
+    if run.status == _int.OK and not run.interrupted:
+        _final_row(system, run, x, n_steps * dt, controller, profile, kp, kd,
+                   on_schedule=n_steps % every == 0)
+    return trajectory()
+
+
+def _initial(system, state, kp, kd, projection, projection_tol, failure_tol):
+    """The packed initial state (projected onto the closure) and the step options."""
     m = system.model
     err = float(np.abs(forward_kinematics(system, state).closure_error).max(initial=0.0))
     if err > failure_tol:
@@ -143,26 +181,17 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
     start = unpack_state(x0, m.n_joints)
     opts = dict(kp=kp, kd=kd, project=projection, proj_tol=projection_tol, fail_tol=failure_tol,
                 allow_redundant=not forward_dynamics(system, start, np.zeros(m.n_joints)).regular)
-    run = _Run(system, n_steps)
-    wall = time.perf_counter()
+    return x0, opts
+
+
+def _keep_with(err: Exception, trajectory: Trajectory, t: float) -> None:
+    """Attach the trajectory so far to the exception a user callable raised at ``t``."""
     try:
-        x = _loop(system, run, x0, dt, n_steps, every, controller, profile, opts, progress,
-                  method, rtol, atol)
-    except (KeyboardInterrupt, SystemError) as err:
-        # Ctrl-C that lands while a kernel runs surfaces as a SystemError caused by it
-        if not isinstance(err, KeyboardInterrupt) and not _interrupted(err):
-            raise
-        run.interrupted = True
-        x = run.X[run.rows - 1] if run.rows else x0
-    if run.status == _int.OK and not run.interrupted:
-        _final_row(system, run, x, n_steps * dt, controller, profile, kp, kd)
-    meta = dict(system=system.name, method=method, dt=dt, duration=duration, steps=n_steps,
-                control_period=every * dt if controller is not None else None,
-                projection=projection, baumgarte=[kp, kd],
-                controller=_controller_name(controller),
-                wall_time=time.perf_counter() - wall)
-    drift_tol = _div.DRIFT_TOLERANCE if method == "rk4" else max(_div.DRIFT_TOLERANCE, 1e3 * rtol)
-    return _trajectory(system, run, dt, save_every, controller, profile[3], meta, drift_tol)
+        err.trajectory = trajectory
+    except AttributeError:              # an exception class without a __dict__: nothing kept
+        return
+    err.add_note(f"coopdyn.simulate stopped at t = {t:.6g} s; the trajectory up to there is in "
+                 "this exception's .trajectory")
 
 
 def _controller_name(controller) -> str | None:
@@ -241,6 +270,7 @@ def _held_chunk(system, run, x, k, dt, steps, every, controller, profile, opts, 
     m = system.model
     wt, wv, wmode, wfun = profile
     tau, fb = _command(controller, k * dt, x, m.n_joints, wfun)
+    run.command[:m.n_joints], run.command[m.n_joints:] = tau, fb
     sl = slice(k, k + steps)
     run.TAU[sl] = tau
     if method != "rk4":
@@ -263,7 +293,7 @@ def _compiled_chunk(system, run, x, k, dt, steps, every, controller, profile, op
             controller, every, m.bodies, m.arms, m.system, x, k * dt, dt, steps, wt, wv, wmode,
             opts["kp"], opts["kd"], opts["project"], opts["proj_tol"], opts["fail_tol"],
             opts["allow_redundant"], run.X[sl], run.XD[sl], run.AO[sl], run.FE[sl], run.FB[sl],
-            run.TAU[sl])
+            run.TAU[sl], run.command)
     except numba.core.errors.TypingError as err:
         raise TypeError("a compiled controller must be f(t, x) -> (tau (n,), base_wrench (6,)) "
                         f"of float64 arrays; Numba could not call it: {str(err).splitlines()[0]}"
@@ -309,11 +339,14 @@ def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol)
     return y, _int.OK, k1, a_o, f_e, f0
 
 
-def _final_row(system, run, x, t, controller, profile, kp, kd):
-    """Accelerations and wrenches at the last state, under the controller's last command."""
+def _final_row(system, run, x, t, controller, profile, kp, kd, *, on_schedule: bool):
+    """Accelerations and wrenches at the last state ``t``: under a new command when ``t`` is a
+    control instant, else under the one held since the last instant."""
     m = system.model
     wt, wv, wmode, wfun = profile
-    tau, fb = _command(controller, t, x, m.n_joints, wfun)
+    n = m.n_joints
+    tau, fb = _command(controller, t, x, n, wfun) if on_schedule else \
+        (run.command[:n].copy(), run.command[n:].copy())
     f0 = _int.wrench_at(wt, wv, wmode, t) + fb
     k1, a_o, f_e, _ = _int.derivative(m.bodies, m.arms, m.system, x, tau, f0, kp, kd)
     k = run.rows
@@ -326,13 +359,16 @@ _MESSAGES = {
     _int.CLOSURE: "the closure could not be restored after the step from t = {t:.6g} s",
     _int.SINGULAR: "the constraint became singular at t = {t:.6g} s (an arm lost rank at its "
                    "grasp, or the joint-space inertia is singular)",
-    _int.CONTROLLER: "the compiled controller returned arrays of the wrong size at t = {t:.6g} s",
+    _int.CONTROLLER: "the compiled controller returned arrays of the wrong size at t = {t:.6g} s "
+                     "(the trajectory ends at the step before)",
 }
 
 
-def _fault_message(run, t, controller, wfun) -> str:
-    """The one-line diagnostic of a fault at ``t``; a non-finite step names the command."""
+def _fault_message(run, dt, controller, wfun) -> str:
+    """The one-line diagnostic of the fault in the step from the last row (a non-finite step
+    names the command; a wrong-size command names the time of the call, the next step)."""
     k = run.rows - 1
+    t = (k + (run.status == _int.CONTROLLER)) * dt
     if run.status == _int.NAN and not np.all(np.isfinite(run.TAU[k])):
         return f"the controller returned a non-finite tau at t = {t:.6g} s"
     if run.status == _int.NAN and not np.all(np.isfinite(run.FB[k])):
@@ -366,12 +402,15 @@ def _trajectory(system, run, dt, save_every, controller, wfun, meta, drift_tol) 
             ref = controller.reference(ti)
             if ref is not None:
                 reference[i] = ref
-    status = "interrupted" if run.interrupted else _int.STATUS_NAMES[run.status]
+    status = "interrupted" if run.interrupted else "error" if run.error else \
+        _int.STATUS_NAMES[run.status]
     message = ""
     if run.interrupted:
         message = f"interrupted at t = {t[-1] if T else 0.0:.6g} s"
+    elif run.error:
+        message = run.error
     elif run.status != _int.OK:
-        message = _fault_message(run, t[-1], controller, wfun)
+        message = _fault_message(run, dt, controller, wfun)
     traj = Trajectory(
         t=t, q=X[:, 13:13 + n], qd=X[:, 13 + n:], qdd=XD[:, 13 + n:],
         base_position=X[:, 0:3], base_quaternion=X[:, 3:7], base_twist=X[:, 7:13],

@@ -163,15 +163,16 @@ def rk4_run(bodies, arms, system, x, t0, dt, n_steps, tau, fb_extra, wtimes, wva
 @jit_uncached
 def rk4_run_controlled(controller, every, bodies, arms, system, x, t0, dt, n_steps, wtimes,
                        wvalues, wmode, kp, kd, project, proj_tol, fail_tol, allow_redundant, X,
-                       XD, AO, FE, FB, TAU):
+                       XD, AO, FE, FB, TAU, command):
     """:func:`rk4_run` with a compiled controller ``(t, x) -> (tau (n,), base_wrench (6,))``
-    called every ``every`` steps (from step 0) and held in between; ``TAU`` records ``tau``.
+    called every ``every`` steps (from step 0) and held in between; ``TAU`` records ``tau``,
+    ``command`` (n + 6,) holds the held ``[tau; base_wrench]``.
 
     Status ``CONTROLLER`` when the controller returns arrays of the wrong size.
     """
     n = bodies.shape[0]
-    tau = np.zeros(n)
-    fb = np.zeros(6)
+    tau = command[:n]
+    fb = command[n:]
     for k in range(n_steps):
         if k % every == 0:
             tau_c, fb_c = controller(t0 + k * dt, x.copy())     # a copy: x stays ours

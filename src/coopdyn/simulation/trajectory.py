@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import json
+import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,7 +40,9 @@ class Trajectory:
     NaN where there is none.
     status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``, ``"closure"``, ``"singular"``,
     ``"controller"``: a compiled controller returned arrays of the wrong size; ``"diverged"``:
-    a free-floating run's momentum drifted, :mod:`coopdyn.simulation.divergence`).
+    a free-floating run's momentum drifted, :mod:`coopdyn.simulation.divergence`; ``"error"``:
+    a user callable raised, and the trajectory came with the exception, see
+    :func:`~coopdyn.simulate`).
     message : a one-line diagnostic when ``status != "ok"``.
     meta : free-form run information (system name, integrator, step, ...), JSON-serialisable.
     """
@@ -90,7 +93,13 @@ class Trajectory:
         return np.abs(self.closure_error).reshape(len(self), -1).max(axis=1, initial=0.0)
 
     def slice(self, rows) -> "Trajectory":
-        """The trajectory restricted to ``rows`` (a slice or index array)."""
+        """The trajectory restricted to ``rows``: a slice, an index array or a boolean mask (an
+        integer ``k`` gives the one-row trajectory of row ``k``)."""
+        if isinstance(rows, numbers.Integral) and not isinstance(rows, bool):
+            rows = [rows]
+        elif not (isinstance(rows, slice) or np.asarray(rows).ndim == 1):
+            raise TypeError(f"Trajectory.slice takes a slice, an integer or a 1-D index array, got "
+                            f"{type(rows).__name__}")
         return dataclasses.replace(self, **{name: getattr(self, name)[rows] for name in _ARRAYS})
 
     # -- files ------------------------------------------------------------------------
@@ -135,8 +144,8 @@ class Trajectory:
     def _columns(self, joint_names, arm_names):
         n = self.q.shape[1]
         m = self.ee_wrenches.shape[1]
-        joints = list(joint_names) if joint_names is not None else [f"q{i}" for i in range(n)]
-        arms = list(arm_names) if arm_names is not None else [f"arm{j}" for j in range(m)]
+        joints = _names("joint_names", joint_names, [f"q{i}" for i in range(n)])
+        arms = _names("arm_names", arm_names, [f"arm{j}" for j in range(m)])
         six_w = ("wx", "wy", "wz", "vx", "vy", "vz")
         six_f = ("nx", "ny", "nz", "fx", "fy", "fz")
         cols, head = [self.t], ["t"]
@@ -160,3 +169,13 @@ class Trajectory:
             [f"{a}_internal_{c}" for a in arms for c in six_f])
         add(self.closure_error_norm()[:, None], ["closure_error"])
         return cols, head
+
+
+def _names(what: str, names, default: list[str]) -> list[str]:
+    """Column names: ``names``, as many as ``default`` (used when ``names`` is None)."""
+    if names is None:
+        return default
+    names = [names] if isinstance(names, str) else list(names)
+    if len(names) != len(default):
+        raise ValueError(f"to_csv: {what} must have {len(default)} entries, got {len(names)}")
+    return [str(x) for x in names]
