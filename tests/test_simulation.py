@@ -94,6 +94,25 @@ def test_free_flying_momentum_change_equals_the_impulse():
     assert_rel(tr.momentum[-1] - tr.momentum[0], impulse, rtol=1e-7, what="ΔP = ∫ f dt")
 
 
+def test_a_hold_profile_switches_exactly_at_its_instants():
+    """A step that ends on a switch never sees the next value, and a switch between steps
+    splits the step: both match a finer run whose grid holds the switch (RK4 and RK45)."""
+    system, state = _moving_example()
+    n = system.n_joints
+    F = np.array([0.5, -0.3, 0.2, 30.0, -20.0, 10.0])
+    for switch in (0.01, 0.0105):                        # on the 1 ms grid; between its steps
+        profile = cd.WrenchProfile(times=[0.0, switch, 0.016], values=[np.zeros(6), F, -0.5 * F],
+                                   interpolation="hold")
+        held = cd.simulate(system, state, 0.02, 5e-4,    # the switches on its grid, held per step
+                           controller=lambda t, s: (np.zeros(n), profile(t)))
+        for method in ("rk4", "rk45"):
+            tr = cd.simulate(system, state, 0.02, 1e-3, base_wrench=profile, method=method)
+            assert_rel(tr.momentum, held.momentum[::2], rtol=1e-12, what=f"momentum {method}")
+            assert_rel(tr.q, held.q[::2], rtol=1e-12, what=f"q {method}")
+            np.testing.assert_array_equal(tr.base_wrench[9], np.zeros(6))   # [0.009, 0.010)
+            np.testing.assert_array_equal(tr.base_wrench[16], -0.5 * F)
+
+
 def _transfer_path(system, state, distance=0.5, angle=30.0):
     T0 = cd.forward_kinematics(system, state).payload_pose
     p0, rpy0 = T0[:3, 3], rotation_to_rpy(T0[:3, :3])

@@ -313,24 +313,35 @@ def _adaptive_run(system, run, x, k0, dt, steps, tau, fb, profile, opts, method,
 
 
 def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol):
-    """One output interval with scipy's error-controlled integrator, then projection."""
+    """One output interval with scipy's error-controlled integrator (split at the profile's
+    instants inside it, as :func:`~coopdyn.simulation.integrators.rk4_step` is), then projection."""
     from scipy.integrate import solve_ivp   # imported on first use: a quarter second saved at import
     m = system.model
     wt, wv, wmode, _ = profile
     kp, kd = opts["kp"], opts["kd"]
 
-    def rhs(s, y):
-        return _int.derivative(m.bodies, m.arms, m.system, y, tau,
-                               _int.wrench_at(wt, wv, wmode, s) + fb, kp, kd)[0]
+    def wrench(a, b, s):
+        f = np.empty(6)
+        _int.stage_wrench_into(wt, wv, wmode, a, b, s, fb, f)
+        return f
 
-    f0 = _int.wrench_at(wt, wv, wmode, t) + fb
+    end = t + dt
+    a, b = t, _int.segment_end(wt, t, end)
+    f0 = wrench(a, b, t)
     k1, a_o, f_e, s1 = _int.derivative(m.bodies, m.arms, m.system, x, tau, f0, kp, kd)
     if s1 != STATUS_OK and not (opts["allow_redundant"]):
         return x, _int.SINGULAR, k1, a_o, f_e, f0
-    sol = solve_ivp(rhs, (t, t + dt), x, method=method.upper(), rtol=rtol, atol=atol)
-    y = sol.y[:, -1].copy()
-    if not sol.success or not np.all(np.isfinite(y)):
-        return x, _int.NAN, k1, a_o, f_e, f0
+    y = x
+    while True:
+        sol = solve_ivp(lambda s, z: _int.derivative(m.bodies, m.arms, m.system, z, tau,
+                                                     wrench(a, b, s), kp, kd)[0],
+                        (a, b), y, method=method.upper(), rtol=rtol, atol=atol)
+        y = sol.y[:, -1].copy()
+        if not sol.success or not np.all(np.isfinite(y)):
+            return x, _int.NAN, k1, a_o, f_e, f0
+        if b >= end:
+            break
+        a, b = b, _int.segment_end(wt, b, end)
     y[3:7] /= np.linalg.norm(y[3:7])
     if opts["project"]:
         y, flag = project_state(m.bodies, m.arms, m.system, y, opts["proj_tol"], opts["fail_tol"])

@@ -17,7 +17,7 @@ from coopdyn.algorithms.constrained import (
     STATUS_NONFINITE, STATUS_OK, STATUS_REDUNDANT, forward_layout, forward_state_into,
 )
 from coopdyn.algorithms.kinematics import base_rotation
-from coopdyn.simulation.profile import profile_value
+from coopdyn.simulation.profile import HOLD, profile_add_into, profile_value
 from coopdyn.spatial.linalg3 import all_finite
 from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
 
@@ -71,9 +71,28 @@ def derivative(bodies, arms, system, x, tau, base_wrench, kp, kd):
 @jit
 def wrench_at(times, values, mode, t):
     """Base wrench (6,) of the tabulated profile at ``t`` (a zero-row table means none)."""
-    if times.shape[0] == 0:
-        return np.zeros(6)
     return profile_value(times, values, mode, t)
+
+
+@jit
+def segment_end(times, a, b):
+    """The first profile instant inside the step ``(a, b)`` (by more than 1e-9 of its length),
+    else ``b``. Between instants a profile is smooth, so each segment is one RK4 step."""
+    eps = 1e-9 * (b - a)
+    k = np.searchsorted(times, a + eps, side="right")
+    if k < times.shape[0] and times[k] < b - eps:
+        return times[k]
+    return b
+
+
+@jit
+def stage_wrench_into(times, values, mode, a, b, ts, extra, out):
+    """``out = extra +`` the profile's wrench at stage time ``ts`` of the segment ``[a, b]``. A
+    hold profile gives the segment's own value (at its midpoint): a step that ends on a switch
+    never sees the next value, one that starts on it sees it from the first stage."""
+    for k in range(6):
+        out[k] = extra[k]
+    profile_add_into(times, values, mode, 0.5 * (a + b) if mode == HOLD else ts, out)
 
 
 @jit_inline
@@ -84,35 +103,57 @@ def stage_into(x, h, k, out):
 
 
 @jit
-def rk4_step(bodies, arms, system, x, t, dt, tau, fb_extra, wtimes, wvalues, wmode, kp, kd,
-             project, proj_tol, fail_tol, allow_redundant):
-    """One RK4 step with held ``tau`` and ``fb_extra``, and the profile's base wrench at the
-    stage times (base frame; summed).
-
-    Returns ``(x_next, status, k1 (ẋ at x), payload_acc, ee_f, base_wrench at t)``; the
-    accelerations and wrenches are those at the start of the step.
-    """
-    f0 = wrench_at(wtimes, wvalues, wmode, t) + fb_extra
-    fh = wrench_at(wtimes, wvalues, wmode, t + 0.5 * dt) + fb_extra
-    f1 = wrench_at(wtimes, wvalues, wmode, t + dt) + fb_extra
+def rk4_segment_into(bodies, arms, system, x, a, h, tau, fb_extra, wtimes, wvalues, wmode, kp, kd,
+                     allow_redundant, out):
+    """``out = x +`` one RK4 step of length ``h`` from time ``a``, over which the profile is
+    smooth. Returns ``(status, k1 (ẋ at x), payload_acc, ee_f, base wrench at a)``."""
+    f0, fh, f1 = np.empty(6), np.empty(6), np.empty(6)
+    stage_wrench_into(wtimes, wvalues, wmode, a, a + h, a, fb_extra, f0)
+    stage_wrench_into(wtimes, wvalues, wmode, a, a + h, a + 0.5 * h, fb_extra, fh)
+    stage_wrench_into(wtimes, wvalues, wmode, a, a + h, a + h, fb_extra, f1)
     y = np.empty_like(x)
     k1, a_o, f_e, s1 = derivative(bodies, arms, system, x, tau, f0, kp, kd)
-    stage_into(x, 0.5 * dt, k1, y)
+    stage_into(x, 0.5 * h, k1, y)
     k2, _, _, s2 = derivative(bodies, arms, system, y, tau, fh, kp, kd)
-    stage_into(x, 0.5 * dt, k2, y)
+    stage_into(x, 0.5 * h, k2, y)
     k3, _, _, s3 = derivative(bodies, arms, system, y, tau, fh, kp, kd)
-    stage_into(x, dt, k3, y)
+    stage_into(x, h, k3, y)
     k4, _, _, s4 = derivative(bodies, arms, system, y, tau, f1, kp, kd)
     status = OK
     for s in (s1, s2, s3, s4):
         if s == NONFINITE_INPUT:
-            return x, NAN, k1, a_o, f_e, f0
+            return NAN, k1, a_o, f_e, f0
         if s != STATUS_OK and not (s == STATUS_REDUNDANT and allow_redundant):
             status = SINGULAR
-    x_next = np.empty_like(x)
-    h = dt / 6.0
+    h6 = h / 6.0
     for i in range(x.shape[0]):
-        x_next[i] = x[i] + h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        out[i] = x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    return status, k1, a_o, f_e, f0
+
+
+@jit
+def rk4_step(bodies, arms, system, x, t, dt, tau, fb_extra, wtimes, wvalues, wmode, kp, kd,
+             project, proj_tol, fail_tol, allow_redundant):
+    """One RK4 step with held ``tau`` and ``fb_extra``, and the profile's base wrench at the
+    stage times (base frame; summed). A profile instant inside the step splits it, so the step
+    integrates a smooth wrench on each part.
+
+    Returns ``(x_next, status, k1 (ẋ at x), payload_acc, ee_f, base wrench at t)``; the
+    accelerations and wrenches are those at the start of the step.
+    """
+    end = t + dt
+    b = segment_end(wtimes, t, end)
+    x_next = np.empty_like(x)
+    status, k1, a_o, f_e, f0 = rk4_segment_into(bodies, arms, system, x, t, b - t, tau, fb_extra,
+                                                wtimes, wvalues, wmode, kp, kd, allow_redundant,
+                                                x_next)
+    while status == OK and b < end:                          # on from a switch inside the step
+        a, start = b, x_next.copy()
+        b = segment_end(wtimes, a, end)
+        status = rk4_segment_into(bodies, arms, system, start, a, b - a, tau, fb_extra, wtimes,
+                                  wvalues, wmode, kp, kd, allow_redundant, x_next)[0]
+    if status == NAN:
+        return x, NAN, k1, a_o, f_e, f0
     if not all_finite(x_next):
         return x_next, NAN, k1, a_o, f_e, f0
     if status != OK:

@@ -19,6 +19,9 @@ class WrenchProfile:
     times : (K,) increasing instants, s. values : (K, 6) wrench at each instant.
     interpolation : ``"hold"`` (piecewise constant: value k from times[k] until times[k+1])
         or ``"linear"``. Before ``times[0]`` and after ``times[-1]`` the end values hold.
+
+    :func:`~coopdyn.simulate` splits a step at any instant inside it, and integrates a hold
+    value up to its switch (none of the next value leaks into a step ending there).
     """
 
     times: np.ndarray
@@ -65,12 +68,26 @@ def _numbers(name: str, value) -> np.ndarray:
 
 
 @jit
-def profile_value(times, values, mode, t):
-    """Wrench (6,) of a tabulated profile at ``t``: zero-order hold or linear interpolation."""
+def profile_add_into(times, values, mode, t, out):
+    """``out += `` the wrench (6,) of a tabulated profile at ``t``: zero-order hold or linear
+    interpolation (nothing for a zero-row table)."""
+    K = times.shape[0]
+    if K == 0:
+        return
     k = np.searchsorted(times, t, side="right") - 1
-    if k < 0:
-        return values[0].copy()
-    if k >= times.shape[0] - 1 or mode == HOLD:
-        return values[k].copy()
+    if k < 0 or k >= K - 1 or mode == HOLD:
+        k = max(k, 0)
+        for i in range(6):
+            out[i] += values[k, i]
+        return
     s = (t - times[k]) / (times[k + 1] - times[k])
-    return (1.0 - s) * values[k] + s * values[k + 1]
+    for i in range(6):
+        out[i] += (1.0 - s) * values[k, i] + s * values[k + 1, i]
+
+
+@jit
+def profile_value(times, values, mode, t):
+    """Wrench (6,) of a tabulated profile at ``t`` (zeros for a zero-row table)."""
+    out = np.zeros(6)
+    profile_add_into(times, values, mode, t, out)
+    return out
