@@ -176,7 +176,8 @@ def test_npz_loads_back_to_an_equal_trajectory(default_run):
 def test_csv_names_joints_and_arms(default_run):
     result, out = default_run
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
-    assert "q[left/joint1]" in header and "tau[right/joint7]" in header and "left_fx" in header
+    assert "q[left/joint1]" in header and "tau[right/joint7]" in header and "ee[left]_fx" in header
+    assert "internal[right]_nz" in header and len(set(header)) == len(header)
     rows = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
     assert rows.shape[0] == len(result.trajectory) == 31         # 0.3 s, a row every 10 ms
 

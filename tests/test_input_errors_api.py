@@ -177,6 +177,9 @@ def test_trajectory_csv_names_and_rows_are_checked(servicer, tmp_path):
         with pytest.raises(ValueError, match=message):
             tr.to_csv(tmp_path / "t.csv", **names)
     assert not (tmp_path / "t.csv").exists()
+    tr.to_csv(tmp_path / "t.csv", arm_names=["base", "payload"])   # names that could collide
+    header = (tmp_path / "t.csv").read_text().splitlines()[0].split(",")
+    assert len(set(header)) == len(header) and "ee[base]_fx" in header and "base_fx" in header
     one = tr.slice(2)
     assert len(one) == 1 and one.t[0] == tr.t[2] and tr.slice(np.int64(-1)).t[0] == tr.t[-1]
     with pytest.raises(TypeError, match="a slice, an integer or a 1-D index array"):

@@ -131,7 +131,9 @@ class Trajectory:
         SI units and the frames of the fields: ``t`` s; ``q``, ``qd``, ``tau`` rad or m,
         rad/s or m/s, N·m or N; ``base_x..z`` m and ``base_wx..vz`` rad/s, m/s (base frame);
         ``payload_x..z`` m (world, COM); ``momentum_Lx..pz`` N·m·s, N·s (world, L about the
-        origin); ``kinetic_energy`` J; wrenches ``*_nx..fz`` N·m, N; ``closure_error`` rad/m.
+        origin); ``kinetic_energy`` J; wrenches ``base_nx..fz`` (base frame), ``ee[arm]_nx..fz``
+        and ``internal[arm]_nx..fz`` (world, about each EE origin) N·m, N; ``closure_error``
+        rad/m. Arms are named by ``arm_names`` (default ``arm0``, …), joints by ``joint_names``.
         Times are written to 12 significant digits (the step grid), the rest in full.
         """
         columns, header = self._columns(joint_names, arm_names)
@@ -164,9 +166,9 @@ class Trajectory:
         add(self.momentum, [f"momentum_{c}" for c in ("Lx", "Ly", "Lz", "px", "py", "pz")])
         add(self.kinetic_energy[:, None], ["kinetic_energy"])
         add(self.base_wrench, [f"base_{c}" for c in six_f])
-        add(self.ee_wrenches.reshape(len(self), -1), [f"{a}_{c}" for a in arms for c in six_f])
+        add(self.ee_wrenches.reshape(len(self), -1), [f"ee[{a}]_{c}" for a in arms for c in six_f])
         add(self.internal_wrenches.reshape(len(self), -1),
-            [f"{a}_internal_{c}" for a in arms for c in six_f])
+            [f"internal[{a}]_{c}" for a in arms for c in six_f])
         add(self.closure_error_norm()[:, None], ["closure_error"])
         return cols, head
 
