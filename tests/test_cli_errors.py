@@ -373,3 +373,53 @@ def test_ctrl_c_while_the_library_loads_is_one_line(monkeypatch, capsys):
     monkeypatch.setattr(builtins, "__import__", interrupted_import)
     assert coopdyn_cli.main() == coopdyn_cli.EXIT_INTERRUPTED
     assert capsys.readouterr().err == "interrupted\n"
+
+
+# -- 12. controllers, from the audit of their results ----------------------------------------------
+def test_shipped_scenarios_raise_no_warning():
+    for name in scenarios.names():
+        path = scenarios.path(name)
+        assert build_scenario(yaml.safe_load(path.read_text()), path).warnings == (), name
+
+
+def test_joint_pd_gains_follow_each_joints_inertia(tmp_path):
+    """Default gains come from a bandwidth (a wrist of 8e-4 kg·m² gets a light gain) and hold the
+    fixed dual arm; uniform gains too fast for the control period are named with their joint."""
+    hold = {"type": "joint_pd"}
+    doc = short(system="fixed_dual_arm", base={"mode": "fixed"}, controller=hold,
+                simulation={"duration": 0.2, "dt": 0.001})
+    r = invoke("run", write(tmp_path / "pd.yaml", doc), "--out", tmp_path / "out")
+    assert r.exit_code == 0 and "warning" not in r.output, r.output
+    doc["controller"] = {"type": "joint_pd", "kp": 400.0, "kd": 40.0}
+    r = invoke("check", write(tmp_path / "pd_uniform.yaml", doc))
+    assert r.exit_code == 0, r.output
+    assert "warning: controller (joint " in r.stdout and "the sampled loop may be unstable" \
+        in r.stdout
+
+
+def test_loop_rates_against_the_control_period(tmp_path):
+    fast = short(controller={"type": "payload_tracking", "bandwidth": 1000.0,
+                             "path": {"waypoints": [{"t": 1.0, "xyz": [0.02, 0, 0]}]}},
+                 simulation={"duration": 1.0, "control_period": 0.005})
+    r = invoke("check", write(tmp_path / "fast.yaml", fast))
+    assert "warning: controller.bandwidth: 1000 × control period 0.005 s = 5 (> 0.5)" in r.stdout
+    once = short(simulation={"duration": 0.5, "control_period": 0.5})
+    r = invoke("check", write(tmp_path / "once.yaml", once))
+    assert "warning: simulation.control_period: 0.5 s is as long as the run" in r.stdout
+
+
+def test_a_single_arm_cannot_squeeze(tmp_path):
+    doc = short(system="single_arm_servicer", controller={
+        "type": "payload_tracking", "squeeze": 50.0, "path": {"waypoints": [{"t": 0.1}]}})
+    path = write(tmp_path / "sq.yaml", doc)
+    one_error_line(invoke("check", path), f"error: {path}: controller.squeeze: one arm cannot "
+                                          "squeeze the payload")
+
+
+def test_a_turn_over_half_a_revolution_is_a_warning(tmp_path):
+    doc = short(controller={"type": "payload_tracking", "path": {
+        "waypoints": [{"t": 0.5, "rpy": [0.0, 0.0, 4.71]}]}})
+    r = invoke("check", write(tmp_path / "turn.yaml", doc))
+    assert r.exit_code == 0, r.output
+    assert "warning: controller.path.waypoints[0].rpy: an angle over 180° is reached the short " \
+        "way round" in r.stdout

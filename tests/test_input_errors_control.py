@@ -186,3 +186,30 @@ def test_bandwidths_are_numbers(case, hold):
                        (float("nan"), ValueError)):
         with pytest.raises(error, match=r"a bandwidth must be (a number|finite and) > 0 \(rad/s\)"):
             PayloadTracking(system, hold, bandwidth=bad)
+
+
+def test_gains_limits_and_squeeze_options_are_checked(case, hold):
+    """Options that were taken as given: a negative saturation, an attitude bandwidth of 0
+    (read as 'none'), negative or NaN resolved-rate gains, a squeeze no single arm can exert."""
+    system, state = case
+    target = dict(target_position=np.zeros(3), target_quaternion=[0.0, 0.0, 0.0, 1.0])
+    for kwargs, match in ((dict(max_force=-5.0), r"max_force must be finite and > 0 \(N\)"),
+                          (dict(max_torque=0.0), r"max_torque must be finite and > 0 \(N·m\)"),
+                          (dict(attitude_bandwidth=0.0), r"a bandwidth must be finite and > 0")):
+        with pytest.raises(ValueError, match=match):
+            BaseStationKeeping(system, **target, **kwargs)
+    with pytest.raises(ValueError, match="a bandwidth must be finite and > 0"):
+        PayloadTracking(system, hold, attitude_bandwidth=0.0)
+    for kwargs, match in ((dict(gain=-5.0), r"gain must be finite and > 0 \(1/s\)"),
+                          (dict(velocity_gain=float("nan")), r"velocity_gain must be finite"),
+                          (dict(damping=-0.1), "damping must be finite and ≥ 0"),
+                          (dict(threshold="x"), "threshold must be a number ≥ 0")):
+        with pytest.raises(BAD, match=match):
+            ResolvedRate(system, hold, **kwargs)
+    one = cd.examples.load("single_arm_servicer")
+    closed = cd.close_chain(one, cd.State.at_rest(one))
+    one_hold = PosePath.hold(cd.forward_kinematics(one, closed).payload_pose)
+    for squeeze in (20.0, np.ones((1, 6))):
+        with pytest.raises(ValueError, match="squeeze needs two or more arms"):
+            PayloadTracking(one, one_hold, squeeze=squeeze)
+    PayloadTracking(one, one_hold, squeeze=0.0)         # nothing asked: fine

@@ -211,7 +211,8 @@ REJECTIONS = {
                    "urdf", ["cannot parse"]),
     "inertia breaks the triangle inequality": (
         _links("a") + '<link name="b"><inertial><mass value="1"/><inertia ixx="1" iyy="0.1" '
-        'izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>' + _joint("j1", "revolute", "a", "b"),
+        'izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        + _joint("j1", "revolute", "a", "b"),
         "a", "b", "urdf", ["'b'", "triangle inequality"]),
     "NaN limit": (_links("a", "b") + _joint("j1", "revolute", "a", "b").replace(
         'lower="-1"', 'lower="nan"'), "a", "b", "urdf", ["'j1'", "non-finite <limit>"]),

@@ -17,6 +17,7 @@ from coopdyn.cli import schema
 from coopdyn.cli.joints import arm_values
 from coopdyn.control import (
     BaseStationKeeping, JointPD, PayloadTracking, PosePath, ResolvedRate, radial_squeeze,
+    second_order,
 )
 from coopdyn.model.errors import ModelError
 from coopdyn.spatial import homogeneous, rotation_to_quat, rpy_to_rotation
@@ -63,6 +64,9 @@ def waypoint_path(path: schema.Path, start: np.ndarray) -> PosePath:
 
 
 def _squeeze(block: schema.PayloadTrackingBlock, system: cd.System) -> np.ndarray | None:
+    if system.n_arms == 1 and np.any(block.squeeze):
+        raise ModelError(f"one arm cannot squeeze the payload ({system.name!r} has one grasp, "
+                         "so no internal force); remove squeeze", field="controller.squeeze")
     if isinstance(block.squeeze, tuple):
         if len(block.squeeze) != system.n_arms:
             raise ModelError(f"needs one [n; f] per arm ({system.n_arms}), got "
@@ -117,7 +121,48 @@ def _joint_pd(block, system, state):
         q_ref = system.model.home
     else:
         q_ref = arm_values(system, block.targets, state.q, "controller.targets")
-    return JointPD(system, q_ref, block.kp, block.kd, bias_compensation=block.bias_compensation)
+    kp, kd = _joint_gains(block, system, state)
+    return JointPD(system, q_ref, kp, kd, bias_compensation=block.bias_compensation)
+
+
+def _joint_inertias(system: cd.System, state: cd.State) -> np.ndarray:
+    """``H_ii`` (n,) of every joint at ``state``, kg·m² or kg."""
+    return np.diag(cd.mass_matrix(system, state))[-system.n_joints:]
+
+
+def _joint_gains(block: schema.JointPDBlock, system, state) -> tuple[np.ndarray, np.ndarray]:
+    """``(k_p, k_d)`` (n,) per joint: the block's values, else from its bandwidth."""
+    kp, kd = second_order(block.bandwidth, block.damping)
+    H = _joint_inertias(system, state)
+    return (kp * H if block.kp is None else np.full(system.n_joints, block.kp),
+            kd * H if block.kd is None else np.full(system.n_joints, block.kd))
+
+
+def loop_rates(block, base: schema.BaseBlock, system: cd.System,
+               state: cd.State) -> list[tuple[str, float]]:
+    """The controller's loop rates ``(field, ω)`` (rad/s or 1/s): what its sampling period
+    must be short against (a joint PD's per joint, ``max(√(k_p/H_ii), k_d/(2 H_ii))``)."""
+    rates = []
+    if isinstance(block, schema.PayloadTrackingBlock):
+        rates += [("controller.bandwidth", block.bandwidth),
+                  ("controller.null_bandwidth", block.null_bandwidth)]
+        if block.attitude_bandwidth is not None:
+            rates.append(("controller.attitude_bandwidth", block.attitude_bandwidth))
+    elif isinstance(block, schema.ResolvedRateBlock):
+        rates += [("controller.gain", block.gain),
+                  ("controller.velocity_gain", block.velocity_gain)]
+    elif isinstance(block, schema.JointPDBlock):
+        kp, kd = _joint_gains(block, system, state)
+        H = _joint_inertias(system, state)
+        omega = np.maximum(np.sqrt(kp / H), kd / (2.0 * H))
+        worst = int(np.argmax(omega))
+        rates.append((f"controller (joint {system.joint_names[worst]})", float(omega[worst])))
+    keeper = base.station_keeping
+    if keeper is not None:
+        rates.append(("base.station_keeping.bandwidth", keeper.bandwidth))
+        if keeper.attitude_bandwidth is not None:
+            rates.append(("base.station_keeping.attitude_bandwidth", keeper.attitude_bandwidth))
+    return rates
 
 
 def station_keeper(block: schema.StationKeeping, system: cd.System,
@@ -146,4 +191,5 @@ def build_controller(block, base: schema.BaseBlock, system: cd.System, state: cd
     return WithStationKeeping(arms, keeper)
 
 
-__all__ = ["WithStationKeeping", "build_controller", "station_keeper", "waypoint_path"]
+__all__ = ["WithStationKeeping", "build_controller", "loop_rates", "station_keeper",
+           "waypoint_path"]

@@ -21,7 +21,7 @@ import numpy as np
 import coopdyn as cd
 from coopdyn import scenarios
 from coopdyn.cli import schema
-from coopdyn.cli.controllers import build_controller
+from coopdyn.cli.controllers import build_controller, loop_rates
 from coopdyn.cli.joints import arm_values
 from coopdyn.model.errors import ModelError
 from coopdyn.model.schema import parse_description, read_document, resolve_paths, user_path
@@ -121,19 +121,45 @@ def build_scenario(document: dict, path: Path, *, duration: float | None = None)
     try:
         if duration is not None:
             spec = _override_duration(spec, duration)
-        return dataclasses.replace(_build(spec, path), warnings=warnings)
+        scenario = _build(spec, path)
+        return dataclasses.replace(scenario, warnings=warnings + scenario.warnings)
     except ModelError as err:
         raise err.located(source=err.source or source) from None
 
 
 def path_warnings(spec: schema.ScenarioFile) -> tuple[str, ...]:
-    """A waypoint after the end of the run: the path is cut short (not an error)."""
+    """A waypoint after the end of the run (the path is cut short), an attitude offset of more
+    than half a turn (the path turns the short way): not errors."""
     path, end = getattr(spec.controller, "path", None), spec.simulation.duration
-    late = [k for k, w in enumerate(path.waypoints) if w.t > end] if path else []
-    if not late:
+    if path is None:
         return ()
-    return (f"controller.path.waypoints[{late[0]}]: t = {path.waypoints[late[0]].t:g} s is "
-            f"after the end of the run ({end:g} s); the path is cut short",)
+    notes = []
+    late = [k for k, w in enumerate(path.waypoints) if w.t > end]
+    if late:
+        notes.append(f"controller.path.waypoints[{late[0]}]: t = {path.waypoints[late[0]].t:g} s "
+                     f"is after the end of the run ({end:g} s); the path is cut short")
+    turn = [k for k, w in enumerate(path.waypoints) if max(map(abs, w.rpy)) > np.pi]
+    if turn:
+        notes.append(f"controller.path.waypoints[{turn[0]}].rpy: an angle over 180° is reached "
+                     "the short way round (the path follows the geodesic); add waypoints for a "
+                     "longer turn")
+    return tuple(notes)
+
+
+def loop_warnings(spec: schema.ScenarioFile, system: cd.System, state: cd.State) -> tuple[str, ...]:
+    """Feedback loops too fast for the control period (ω·T > 0.5: the held command makes a
+    sampled loop lose its damping, and unstable near ω·T ≈ 2), and a period as long as the run."""
+    sim = spec.simulation
+    period = sim.control_period or sim.dt
+    notes = [f"{field}: {omega:g} × control period {period:g} s = {omega * period:.2g} (> 0.5): "
+             "the sampled loop may be unstable; shorten simulation.control_period or lower the gain"
+             for field, omega in loop_rates(spec.controller, spec.base, system, state)
+             if omega * period > 0.5]
+    if sim.control_period is not None and sim.control_period >= sim.duration and \
+            spec.controller.type != "none":
+        notes.append(f"simulation.control_period: {sim.control_period:g} s is as long as the run "
+                     f"({sim.duration:g} s): the controller is called only at t = 0")
+    return tuple(notes)
 
 
 def _override_duration(spec, duration: float):
@@ -156,7 +182,7 @@ def _build(spec: schema.ScenarioFile, path: Path) -> Scenario:
     return Scenario(name=spec.name or path.stem, title=spec.title or spec.name or path.stem,
                     source=str(path), spec=spec, system=system, state=state, base_mode=mode,
                     controller=controller, base_wrench=wrench, closure=closure,
-                    settings=_settings(spec))
+                    settings=_settings(spec), warnings=loop_warnings(spec, system, state))
 
 
 # -- the system ---------------------------------------------------------------------------

@@ -182,12 +182,18 @@ class ResolvedRateBlock(_Block):
 
 
 class JointPDBlock(_Block):
-    """Joint-space PD with bias compensation; targets per arm (default: hold the start)."""
+    """Joint-space PD with bias compensation; targets per arm (default: hold the start).
+
+    Gains per joint from a bandwidth: ``k_p = ω² H_ii``, ``k_d = 2 ζ ω H_ii`` with ``H_ii``
+    the joint's inertia at the start, so light wrist joints get light gains; ``kp``/``kd``
+    set one value for every joint instead."""
 
     type: Literal["joint_pd"]
     targets: Literal["home", "initial"] | ArmValues = "initial"   # per arm: rad or m
-    kp: Positive = 400.0                       # N·m/rad (N/m)
-    kd: Positive = 40.0                        # N·m·s/rad (N·s/m)
+    bandwidth: Positive = 10.0                 # rad/s
+    damping: Positive = 1.0                    # ζ
+    kp: Positive | None = None                 # N·m/rad (N/m), every joint
+    kd: Positive | None = None                 # N·m·s/rad (N·s/m), every joint
     bias_compensation: bool = True
 
 

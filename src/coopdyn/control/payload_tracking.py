@@ -49,7 +49,8 @@ class PayloadTracking:
         self.system = system
         self.path = path
         self.kp, self.kd = second_order(bandwidth)
-        self.kp_ang, self.kd_ang = second_order(attitude_bandwidth or bandwidth)
+        self.kp_ang, self.kd_ang = second_order(
+            bandwidth if attitude_bandwidth is None else attitude_bandwidth)
         self._kp6 = np.repeat([self.kp_ang, self.kp], 3)      # per [ω; v] component
         self._kd6 = np.repeat([self.kd_ang, self.kd], 3)
         self.squeeze = None if squeeze is None else _squeeze(system, squeeze)
@@ -110,6 +111,9 @@ def _squeeze(system, squeeze) -> np.ndarray:
     if isinstance(squeeze, numbers.Real) and not isinstance(squeeze, bool):
         if not np.isfinite(squeeze):
             raise ValueError(f"squeeze must be a finite force (N), got {squeeze!r}")
-        return radial_squeeze(system, float(squeeze))
-    return as_array("squeeze", squeeze, (system.n_arms, 6),
-                    hint=", one [n; f] per grasp (payload frame), or a force in N toward the COM")
+        squeeze = radial_squeeze(system, float(squeeze))
+    squeeze = as_array("squeeze", squeeze, (system.n_arms, 6), hint=", one [n; f] per grasp "
+                       "(payload frame), or a force in N toward the COM")
+    if system.n_arms == 1 and np.any(squeeze):
+        raise ValueError("squeeze needs two or more arms: one grasp exerts no internal wrench")
+    return squeeze

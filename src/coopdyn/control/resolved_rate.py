@@ -19,7 +19,7 @@ from coopdyn.kinematics import (
     payload_twist,
 )
 from coopdyn.spatial import pose_error
-from coopdyn.state import check_returned
+from coopdyn.state import check_positive, check_returned
 
 
 def damped_pseudo_inverse_apply(J: np.ndarray, v: np.ndarray, damping: float,
@@ -54,8 +54,10 @@ class ResolvedRate:
         self.system = system
         self.arm = None if target == "payload" else system.arm_index(target)
         self.twist = twist
-        self.gain, self.velocity_gain = float(gain), float(velocity_gain)
-        self.damping, self.threshold = float(damping), float(threshold)
+        self.gain = check_positive("gain", gain, " (1/s)")
+        self.velocity_gain = check_positive("velocity_gain", velocity_gain, " (1/s)")
+        self.damping = check_positive("damping", damping, zero=True)
+        self.threshold = check_positive("threshold", threshold, zero=True)
 
     def reference(self, t):
         if isinstance(self.twist, PosePath) and self.arm is None:

@@ -7,7 +7,7 @@ import numpy as np
 from coopdyn.control._checks import as_array, unit_quaternion
 from coopdyn.control.gains import second_order
 from coopdyn.spatial import quat_to_rotation, so3_log
-from coopdyn.state import check_state
+from coopdyn.state import check_positive, check_state
 
 
 class BaseStationKeeping:
@@ -45,10 +45,11 @@ class BaseStationKeeping:
         self.p_ref = as_array("target_position", target_position, (3,), hint=", m, world")
         self.R_ref = quat_to_rotation(unit_quaternion("target_quaternion", target_quaternion))
         self.kp_lin, self.kd_lin = second_order(bandwidth)
-        self.kp_ang, self.kd_ang = second_order(attitude_bandwidth or bandwidth)
+        self.kp_ang, self.kd_ang = second_order(
+            bandwidth if attitude_bandwidth is None else attitude_bandwidth)
         self.mass = system.total_mass
-        self.max_force = float(max_force)
-        self.max_torque = float(max_torque)
+        self.max_force = check_positive("max_force", max_force, " (N)")
+        self.max_torque = check_positive("max_torque", max_torque, " (N·m)")
         self._inertia = None
 
     def _attitude_inertia(self, state):

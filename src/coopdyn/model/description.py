@@ -221,7 +221,8 @@ class Link:
 
     def __post_init__(self):
         if self.joint not in get_args(JointType):
-            raise ModelError(f"must be 'revolute' or 'prismatic', got {self.joint!r}", field="joint")
+            raise ModelError(f"must be 'revolute' or 'prismatic', got {self.joint!r}",
+                             field="joint")
         _require_type("dh", self.dh, DH, "a DH")
         _require_positive("mass", self.mass)
         _require_type("inertia", self.inertia, Inertia, "an Inertia (or Inertia.from_matrix)")

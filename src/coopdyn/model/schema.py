@@ -80,7 +80,8 @@ def read_document(path: str | Path) -> dict[str, Any]:
                          f"{err.start})", source=str(path)) from None
     if path.suffix.lower() in (".urdf", ".xml", ".xacro", ".sdf") or text.lstrip().startswith("<"):
         raise ModelError("is an XML file (a URDF?), not a YAML or JSON model or scenario; a model "
-                         "file names a URDF in an arm's urdf field (arms[i].urdf)", source=str(path))
+                         "file names a URDF in an arm's urdf field (arms[i].urdf)",
+                         source=str(path))
     is_json = path.suffix.lower() == ".json"
     try:
         doc = json.loads(text, object_pairs_hook=_unique_pairs) if is_json else \

@@ -60,13 +60,16 @@ def worst_conditioned_arm(system, state: State) -> tuple[str, float]:
     return system.arm_names[j], ratios[j]
 
 
-def drift_message(system, t: float, drift: float, state: State) -> str:
+def drift_message(system, t: float, drift: float, state: State,
+                  control_period: float | None = None) -> str:
     """The one-line diagnostic of a run cut at ``t`` (s) for a momentum ``drift`` (N·s);
-    ``state`` is the last accurate one."""
+    ``state`` is the last accurate one, ``control_period`` (s) that of a controller in the loop."""
     name, ratio = worst_conditioned_arm(system, state)
     near = ", near a singularity" if ratio < CONDITION_LIMIT else ""
     rate = float(np.abs(state.qd).max(initial=0.0))
+    loop = "" if control_period is None else \
+        f", or the controller's gains are too high for its period of {control_period:g} s"
     return (f"the integration diverged at t = {t:.6g} s (free-floating momentum drift "
             f"{drift:.3g} N·s; joint rates up to {rate:.3g} rad/s or m/s; arm {name!r} Jacobian "
-            f"σ_min/σ_max {ratio:.1e}{near}): the step is too coarse for this motion, so the "
-            f"trajectory ends at the last accurate state")
+            f"σ_min/σ_max {ratio:.1e}{near}): the step is too coarse for this motion{loop}, so "
+            f"the trajectory ends at the last accurate state")

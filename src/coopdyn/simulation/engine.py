@@ -444,7 +444,8 @@ def _cut_at_divergence(system, traj: Trajectory, tolerance: float) -> Trajectory
     last = State(base_position=traj.base_position[k - 1], base_quaternion=traj.base_quaternion[k - 1],
                  base_twist=traj.base_twist[k - 1], q=traj.q[k - 1], qd=traj.qd[k - 1])
     drift = float(np.linalg.norm(traj.momentum[k, 3:] - traj.momentum[0, 3:]))
-    message = _div.drift_message(system, float(traj.t[k]), drift, last)
+    message = _div.drift_message(system, float(traj.t[k]), drift, last,
+                                 traj.meta["control_period"])
     if traj.status != "ok":
         message += f"; the run went on to t = {traj.t[-1]:.6g} s: {traj.message}"
     return dataclasses.replace(traj.slice(slice(0, k)), status="diverged", message=message)
