@@ -172,7 +172,9 @@ def momentum_matrix(system, state: State) -> tuple[np.ndarray, np.ndarray]:
     """Momentum matrices (Eq. 5): ``momentum == A_b @ base_twist + A_q @ qd``.
 
     Returns ``(A_b (6, 6), A_q (6, n))``, world frame about the world origin, in momentum
-    per unit rate (kg, kg·m, kg·m²); the payload moves with arm 0's end-effector.
+    per unit rate (kg, kg·m, kg·m²); the payload moves with arm 0's end-effector, so its
+    momentum is booked to arm 0's columns: ``A_q`` depends on the order of the arms, its
+    product with closure-consistent rates does not.
     """
     A = _momentum_matrix(system, _frames(system, state))[0]
     return A[:, :6].copy(), A[:, 6:].copy()
@@ -226,7 +228,8 @@ def generalized_jacobian(system, state: State) -> np.ndarray:
 
     At zero total momentum, ``ee_twists == (J* @ qd).reshape(m, 6)``:
     ``J* = J_q + J_b J_r`` with ``J_r = −A_b⁻¹ A_q`` (payload included). For a fixed base,
-    ``J* = J_q``.
+    ``J* = J_q``. Through ``A_q`` (:func:`momentum_matrix`) ``J*`` depends on which arm is
+    first; ``J* @ qd`` for closure-consistent rates does not.
     """
     check_state(system, state)
     m = system.model
