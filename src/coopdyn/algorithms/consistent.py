@@ -15,8 +15,7 @@ import numpy as np
 
 from coopdyn._jit import jit
 from coopdyn.algorithms.cframe import (
-    base_motion_to_c, c_frame_into, c_to_base, c_to_base_into, c_velocities_into,
-    ee_accelerations_c_into, ee_twists_c_into,
+    c_to_base, c_to_base_into, ee_accelerations_c_into, ee_twists_c_into, tree_state,
 )
 from coopdyn.algorithms.closure import stacked_jacobian
 from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms
@@ -24,7 +23,7 @@ from coopdyn.algorithms.dense import (
     cholesky_solve, cholesky_solve_columns, matmul, matvec, matvec_t, psd_pinv_solve,
 )
 from coopdyn.algorithms.inverse import accumulate_composites, payload_wrench
-from coopdyn.algorithms.kinematics import base_rotation, base_twist_map_into, world_frames
+from coopdyn.algorithms.kinematics import base_rotation, base_twist_map_into
 from coopdyn.algorithms.payload import grasp_map_into
 from coopdyn.algorithms.rnea import accelerations_into, rnea_sweep, shifted_base_acceleration
 from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_matrix_into
@@ -93,15 +92,7 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     """
     n = bodies.shape[0]
     m = arms.shape[0]
-    Rw, pw, ee_R, ee_p = world_frames(bodies, arms, q, Rb, pb)
-    S = np.empty((n, 6))
-    mass = np.empty(n + 1)
-    h = np.empty((n + 1, 3))
-    Ib = np.empty((n + 1, 3, 3))
-    c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib)
-    v = np.empty((n, 6))
-    v0 = base_motion_to_c(Rb, Vb)
-    c_velocities_into(bodies, S, v0, qd, v)
+    Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(bodies, arms, system, q, qd, Rb, pb, Vb)
     ee_V = np.empty((m, 6))
     ee_twists_c_into(arms, ee_p, pb, v, ee_V)
     R_o, p_o, offsets, I_o, v_o, b_o = payload_terms(arms, system, ee_R, ee_p, ee_V)
