@@ -4,9 +4,12 @@ Every peer is prepared once (models, data, constraint models, state vectors); th
 callables returned here do only the per-call work a user of that library would repeat:
 
 - :class:`PinocchioConstrained`: the closed chain in Pinocchio, built by
-  ``tests/reference/pinocchio_model.py`` from the description (free-flyer base, the arms, the
-  payload as a second free body, one 6-D ``RigidConstraintModel`` per grasp).
-  ``constraintDynamics(model, data, q, v, tau, cmodels, cdatas, prox)`` per call, after one
+  ``tests/reference/pinocchio_model.py`` from the description: free-flyer base, the arms,
+  and the payload either fixed to arm 0's last link with one 6-D ``RigidConstraintModel``
+  per other grasp (``fuse_payload=True``: the smaller model, the one timed against), or as
+  a second free body with one constraint per grasp (reported beside it).
+  ``constraintDynamics(model, data, q, v, tau, cmodels, cdatas, prox)`` per call, every
+  argument bound once (``PinocchioConstrained.bound``), after one
   ``initConstraintDynamics``. ``prox`` is ``ProximalSettings()``'s default: ``mu = 0``,
   one iteration — a single exact solve of the KKT system, no proximal iterations.
   Also a Python RK4 loop over it (free-flyer configurations integrated with
@@ -20,6 +23,7 @@ callables returned here do only the per-call work a user of that library would r
 
 from __future__ import annotations
 
+import functools
 import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -86,6 +90,13 @@ class PinocchioTree:
 
     def aba(self):
         return pin.aba(self.ref.model, self.ref.data, self.q, self.v, self.tau)
+
+    def bound(self, name: str):
+        """``pin.rnea`` / ``pin.aba`` / ``pin.crba`` with every argument bound (the timed form)."""
+        model, data = self.ref.model, self.ref.data
+        args = {"rnea": (self.q, self.v, self.a), "aba": (self.q, self.v, self.tau),
+                "crba": (self.q,)}[name]
+        return functools.partial(getattr(pin, name), model, data, *args)
 
 
 # -- MuJoCo ----------------------------------------------------------------------------

@@ -51,6 +51,8 @@ from benchmarks.peers import (  # noqa: E402
 from benchmarks.systems import arm_sweep, closed_state, joint_sweep  # noqa: E402
 
 TITLE = "# coopdyn benchmarks: coopdyn vs Pinocchio and MuJoCo"
+FUSED = "payload fixed to arm 0, 1 constraint per other arm"
+FREE = "payload as a free body, 1 constraint per arm"
 TARGET_HEADER = "| benchmark | coopdyn | peer | peer time | ratio | target | met |"
 
 
@@ -174,9 +176,11 @@ def machine() -> dict:
     try:
         commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
                                 capture_output=True, text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--", "src"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
-        commit = (commit or "unknown") + (" (src modified)" if dirty else "")
+        watched = ("src", "benchmarks", "tests/reference")      # the code and its peers
+        dirty = [p for p in watched if subprocess.run(
+            ["git", "-C", str(ROOT), "status", "--porcelain", "--", p],
+            capture_output=True, text=True, timeout=10).stdout.strip()]
+        commit = (commit or "unknown") + (f" ({', '.join(dirty)} modified)" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         commit = "unknown"
     return {
@@ -227,7 +231,8 @@ def many_states(system, n: int, seed: int = 1):
 # -- sections ----------------------------------------------------------------------------
 def section_targets(system, state, tau, s: Settings, notes: list, agreement: list):
     rows = []
-    peer = PinocchioConstrained.build(system, state, tau)
+    peer = PinocchioConstrained.build(system, state, tau, fuse_payload=True)
+    free = PinocchioConstrained.build(system, state, tau)     # the payload as a free body
     a_pin = peer.forward().copy()
     base_acc_pin, qdd_pin = peer.split(a_pin)
     tree = PinocchioTree.build(system, state, qdd_pin, base_acc_pin, tau)
@@ -241,13 +246,15 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
                           f"{rel(fd.qdd, qdd_pin):.1e} rel."])
         agreement.append(["forward_dynamics base_acc vs constraintDynamics",
                           f"{rel(fd.base_acc, base_acc_pin):.1e} rel."])
+        agreement.append(["forward_dynamics qdd vs constraintDynamics, payload as a free body",
+                          f"{rel(fd.qdd, free.split(free.forward().copy())[1]):.1e} rel."])
     except Exception as err:
         agreement.append(["forward_dynamics", f"error: {type(err).__name__}: {err}"])
     g = measure_group({"fd": lambda: cd.forward_dynamics(system, state, tau),
-                       "cd": peer.forward}, s)
-    t_fd, t_cd = g["fd"], g["cd"]
+                       "cd": peer.bound(), "cd_free": free.bound()}, s)
+    t_fd, t_cd, t_cd_free = g["fd"], g["cd"], g["cd_free"]
     r = ratio(t_fd, t_cd)
-    rows.append(["forward_dynamics", fmt_time(t_fd), "Pinocchio constraintDynamics",
+    rows.append(["forward_dynamics", fmt_time(t_fd), f"Pinocchio constraintDynamics ({FUSED})",
                  fmt_time(t_cd), fmt_ratio(r), "≤ 0.8", met(r, 0.8)])
 
     # inverse dynamics: a closure-consistent qdd from coopdyn's own forward dynamics
@@ -261,18 +268,18 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
         except Exception as err:
             agreement.append(["inverse_dynamics", f"error: {type(err).__name__}: {err}"])
         g = measure_group({"id": lambda: cd.inverse_dynamics(system, state, qdd),
-                           "rnea": tree.rnea}, s)
+                           "rnea": tree.bound("rnea")}, s)
         t_id, t_rnea = g["id"], g["rnea"]
     else:
         t_id = "n/a (needs forward_dynamics for a consistent qdd)"
-        t_rnea = measure(tree.rnea, s)
+        t_rnea = measure(tree.bound("rnea"), s)
     r = ratio(t_id, t_rnea)
     rows.append(["inverse_dynamics", fmt_time(t_id), "Pinocchio rnea (tree, no closure)",
                  fmt_time(t_rnea), fmt_ratio(r), "≤ 2.0", met(r, 2.0)])
 
     # simulate 1 s at 1 ms, RK4, no controller (zero torque)
     zero = np.zeros(system.n_joints)
-    pin_sim = PinocchioConstrained.build(system, state, zero)
+    pin_sim = PinocchioConstrained.build(system, state, zero, fuse_payload=True)
     mj_sim = MujocoPeer.build(system, state, zero)
     steps = 1000
     traj = None
@@ -282,6 +289,8 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
         agreement.append(["simulate", f"error: {type(err).__name__}: {err}"])
     g = measure_group({
         "sim": lambda: cd.simulate(system, state, duration=1.0, dt=1e-3, method="rk4"),
+        "sim_free": lambda: cd.simulate(system, state, duration=1.0, dt=1e-3, method="rk4",
+                                        projection=False),
         "mj": lambda: mj_sim.simulate(1.0),
         "mj_rec": lambda: mj_sim.simulate_recorded(1.0),
         "rk4": lambda: pin_sim.rk4(1.0, 1e-3)}, s)
@@ -305,10 +314,17 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
         except Exception as err:
             agreement.append(["simulate result", f"error: {type(err).__name__}: {err}"])
     notes.append(f"closure error over the 1 s run: MuJoCo (soft welds, "
-                 f"solref {STIFF_WELD['solref']}, solimp {STIFF_WELD['solimp']}) "
+                 f"solref {STIFF_WELD['solref']}, solimp {STIFF_WELD['solimp']}; each EE "
+                 f"against the payload, a free body there) "
                  f"≤ {mj_closure[0]:.1e} m, {mj_closure[1]:.1e} rad; "
-                 f"Pinocchio RK4 (exact constraints, no stabilisation) at 1 s: "
+                 f"Pinocchio RK4 (exact constraints, no stabilisation; arm 1 against the "
+                 f"payload on arm 0, as coopdyn measures it) at 1 s: "
                  f"{pin_closure[0]:.1e} m, {pin_closure[1]:.1e} rad")
+    notes.append("coopdyn's simulate does more than the peers in the timed run: it projects "
+                 "the state onto the closure after every step and records per step the state, "
+                 "its derivative, the payload acceleration, the EE and base wrenches, then "
+                 "builds the Trajectory (momentum, energy, closure error per row); without "
+                 f"the projection it takes {fmt_time(g['sim_free'])}")
     notes.append(f"for comparison, MuJoCo's default welds (solref "
                  f"{MUJOCO_DEFAULT_WELD['solref']}, solimp {MUJOCO_DEFAULT_WELD['solimp']}) "
                  f"would let the grasps slip by ≤ {mj_soft[0]:.1e} m, {mj_soft[1]:.1e} rad "
@@ -323,7 +339,7 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
                  fmt_ratio(r), "≤ 0.3", met(r, 0.3)])
 
     # many states
-    states, taus = many_states(system, s.batch_n)
+    states, taus = many_states(system, s.batch_n)     # the payload fixed to arm 0 in Pinocchio
     Q, V, T = batch_inputs(peer.ref, states, taus)
     arrays = dict(
         base_position=np.array([x.base_position for x in states]),
@@ -351,7 +367,8 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
 
     # peers only
     peer_rows = [
-        ["Pinocchio constraintDynamics (closed chain)", fmt_time(t_cd)],
+        [f"Pinocchio constraintDynamics ({FUSED})", fmt_time(t_cd)],
+        [f"Pinocchio constraintDynamics ({FREE})", fmt_time(t_cd_free)],
         ["Pinocchio rnea (tree without payload)", fmt_time(t_rnea)],
         ["Pinocchio aba (tree without payload)", fmt_time(measure(tree.aba, s))],
         ["MuJoCo mj_forward (2 welds)", fmt_time(measure(mj.forward, s))],
@@ -392,7 +409,6 @@ def section_tree(system, state, tau, peer: PinocchioConstrained, s: Settings, ag
     """coopdyn's open-tree functions (payload removed) vs Pinocchio's on the same tree."""
     base_acc, qdd = peer.split(peer.forward().copy())
     tree = PinocchioTree.build(system, state, qdd, base_acc, tau)
-    model, data = tree.ref.model, tree.ref.data
     nb = tree.ref.nb
 
     def check(name, fn):
@@ -415,10 +431,10 @@ def section_tree(system, state, tau, peer: PinocchioConstrained, s: Settings, ag
     check("aba", aba_check)
     rows = []
     for name, call, pin_name, pin_fn in [
-        ("rnea", lambda: cd.rnea(system, state, qdd, base_acc), "rnea", tree.rnea),
-        ("aba", lambda: cd.aba(system, state, tau), "aba", tree.aba),
+        ("rnea", lambda: cd.rnea(system, state, qdd, base_acc), "rnea", tree.bound("rnea")),
+        ("aba", lambda: cd.aba(system, state, tau), "aba", tree.bound("aba")),
         ("mass_matrix", lambda: cd.mass_matrix(system, state), "crba (upper triangle)",
-         lambda: pin.crba(model, data, tree.q)),
+         tree.bound("crba")),
     ]:
         g = measure_group({"c": call, "p": pin_fn}, s)
         t_c, t_p = g["c"], g["p"]
@@ -430,15 +446,17 @@ def section_scaling(s: Settings):
     """coopdyn forward_dynamics and Pinocchio constraintDynamics over the sweep systems,
     all timed in one interleaved group."""
     sweeps = {"joints": joint_sweep(s.joints), "arms": arm_sweep(s.arms)}
-    fns = {}
+    fns, agree = {}, {}
     for kind, systems in sweeps.items():
         for size, system in systems:
             state = closed_state(system)
             tau = np.random.default_rng(2).normal(size=system.n_joints)
-            peer = PinocchioConstrained.build(system, state, tau)
+            peer = PinocchioConstrained.build(system, state, tau, fuse_payload=True)
+            agree[(kind, size)] = rel(cd.forward_dynamics(system, state, tau).qdd,
+                                      peer.split(peer.forward().copy())[1])
             fns[(kind, size, "c")] = (lambda sy=system, st=state, t=tau:
                                       cd.forward_dynamics(sy, st, t))
-            fns[(kind, size, "p")] = peer.forward
+            fns[(kind, size, "p")] = peer.bound()
     times = measure_group(fns, s)
     tables, summaries = {}, {}
     for kind, systems in sweeps.items():
@@ -448,7 +466,8 @@ def section_scaling(s: Settings):
         for size, system in systems:
             t_c, t_p = times[(kind, size, "c")], times[(kind, size, "p")]
             rows.append([size, system.n_joints, fmt_time(t_c), fmt_ratio(ratio(t_c, c0)),
-                         fmt_time(t_p), fmt_ratio(ratio(t_p, p0)), fmt_ratio(ratio(t_c, t_p))])
+                         fmt_time(t_p), fmt_ratio(ratio(t_p, p0)), fmt_ratio(ratio(t_c, t_p)),
+                         f"{agree[(kind, size)]:.0e}"])
         last = systems[-1][0]
         gc_, gp = ratio(times[(kind, last, "c")], c0), ratio(times[(kind, last, "p")], p0)
         tables[kind] = rows
@@ -494,6 +513,18 @@ def _startup_once(cache_dir: str | None) -> dict:
     return out
 
 
+def _startup_median(cache_dir: str | None, runs: int) -> dict:
+    """:func:`_startup_once` ``runs`` times: each entry the median over the runs (the first
+    error, if any run fails)."""
+    results = [_startup_once(cache_dir) for _ in range(runs)]
+    failed = next((r for r in results if "error" in r), None)
+    if failed is not None:
+        return failed
+    median = {k: statistics.median(r[k] for r in results) for k in results[0]}
+    median["runs"] = runs
+    return median
+
+
 def _compile_once(cache_dir: str) -> str:
     """``coopdyn compile`` into ``cache_dir`` (what ``make`` runs at install): its wall time."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
@@ -506,31 +537,37 @@ def _compile_once(cache_dir: str) -> str:
 
 
 def section_startup(s: Settings):
+    """Start-up in child processes: ``import coopdyn`` + a first ``forward_dynamics``
+    (interpreter start-up is outside it; the process wall time includes it)."""
     rows = []
 
     def row(label, r, target):
+        runs = f" (median of {r['runs']})" if r.get("runs", 1) > 1 else ""
         if "error" in r:
             rows.append([label, f"error: {r['error']}", "", "", "", f"{r['wall']:.2f} s",
                          target, "n/a"])
             return
         t = r["import"] + r["load_close"] + r["first_call"]
-        total, first = f"{t:.2f} s", f"{r['first_call']:.2f} s"
-        verdict = "yes" if t <= float(target.split()[1]) else "NO"
+        total, first = f"{t:.2f} s{runs}", f"{r['first_call']:.2f} s"
+        verdict = "—"                                   # a row for information
+        if target.startswith("≤"):
+            verdict = "yes" if t <= float(target.split()[1]) else "NO"
         rows.append([label, f"{r['import']:.2f} s", f"{r['load_close']:.2f} s", first, total,
                      f"{r['wall']:.2f} s", target, verdict])
 
     if s.startup == "full":
         with tempfile.TemporaryDirectory(prefix="coopdyn-numba-") as cache:
-            row("empty Numba cache: pure JIT (fresh NUMBA_CACHE_DIR)", _startup_once(cache),
-                "≤ 5 s")
-            row("warm Numba cache (same dir, second run)", _startup_once(cache), "≤ 1 s")
+            row("first call in a fresh environment: empty Numba cache, pure JIT (a new "
+                "NUMBA_CACHE_DIR)", _startup_once(cache), "≤ 5 s")
+            row("warm Numba cache (the same dir, later runs)", _startup_median(cache, 5), "≤ 1 s")
         with tempfile.TemporaryDirectory(prefix="coopdyn-numba-") as cache:
             build = _compile_once(cache)
-            row(f"fresh environment as `make` builds it (its install step ran `coopdyn compile`: "
-                f"{build})", _startup_once(cache), "≤ 5 s")
+            row(f"after the install step of `make`, which runs `coopdyn compile` ({build}; "
+                "so not a first call from an empty cache)", _startup_median(cache, 5),
+                "none (information)")
     else:
         row("warm (current NUMBA_CACHE_DIR; --quick skips the cold run)",
-            _startup_once(os.environ.get("NUMBA_CACHE_DIR")), "≤ 1 s")
+            _startup_median(os.environ.get("NUMBA_CACHE_DIR"), 3), "≤ 1 s")
     return rows
 
 
@@ -586,16 +623,22 @@ def main(argv=None) -> int:
     emit()
     emit(table(["peer", "time"], peer_rows))
     emit()
-    emit("Pinocchio: model from `tests/reference/pinocchio_model.py` (free-flyer base, arms, "
-         "payload as a second free body, one 6-D RigidConstraintModel per grasp); "
-         "`constraintDynamics` with the default `ProximalSettings` (mu = 0, one iteration: "
-         "one exact KKT solve), after `initConstraintDynamics`; the RK4 peer integrates the "
-         "free-flyer configurations with `pin.integrate`. MuJoCo: `benchmarks/mjcf.py`, one site "
-         f"weld per grasp with solref {STIFF_WELD['solref']} (time constant 2 × timestep, the "
-         f"smallest MuJoCo accepts) and solimp {STIFF_WELD['solimp']} (0.9999 is MuJoCo's "
-         "largest impedance): the stiffest welds at a 1 ms step; contacts disabled; default "
-         "Newton solver. See the closure errors under the targets table for what MuJoCo's "
-         "default, softer welds would give.")
+    emit("Pinocchio: model from `tests/reference/pinocchio_model.py` (free-flyer base and "
+         "arms). The peer timed against has the payload fixed to arm 0's last link and one 6-D "
+         "RigidConstraintModel per other arm: the smallest model of this system, and the one "
+         "coopdyn itself uses (nv = 6 + n); the payload as a second free body with a constraint "
+         "per arm (nv = 12 + n) is in the peers table for comparison. `constraintDynamics` "
+         "with the default `ProximalSettings` (mu = 0, one iteration: one exact KKT solve), "
+         "after `initConstraintDynamics`, every argument bound once (`functools.partial`); "
+         "`rnea`, `aba` and `crba` bound the same way; the RK4 peer integrates the "
+         "free-flyer configuration with `pin.integrate`. MuJoCo: `benchmarks/mjcf.py`, the "
+         "payload a free body with one site weld per grasp (two welds, as the target is set) "
+         f"with solref {STIFF_WELD['solref']} (time constant 2 × timestep, the smallest "
+         "MuJoCo accepts without disabling its safety floor; a stiffer weld measured worse) "
+         f"and solimp {STIFF_WELD['solimp']} (0.9999 is MuJoCo's largest impedance): the "
+         "stiffest welds at a 1 ms step; contacts disabled; default Newton solver. See the "
+         "closure errors under the targets table for what MuJoCo's default, softer welds "
+         "would give.")
     emit()
 
     emit("## Kinematics: coopdyn vs the nearest Pinocchio calls (no targets)")
@@ -603,9 +646,9 @@ def main(argv=None) -> int:
     emit(table(["coopdyn", "coopdyn time", "Pinocchio", "Pinocchio time", "ratio"],
                section_kinematics(system, state, peer, s)))
     emit()
-    emit("Pinocchio runs on the full model with the payload as a separate free body, so its "
-         "momentum and centroidal map are not the same quantity as coopdyn's (payload moving with "
-         "arm 0); the rows are for scale only.")
+    emit("Pinocchio runs on the model with the payload fixed to arm 0, as coopdyn's; its "
+         "momentum is centroidal (about the COM) where coopdyn's is about the world origin, so "
+         "the rows are for scale, not a target.")
     emit()
 
     emit("## Open-tree dynamics (payload and closure removed; no targets)")
@@ -622,7 +665,7 @@ def main(argv=None) -> int:
 
     joint_rows, summary, arm_rows, summary_arms = section_scaling(s)
     header = ["joints n", "coopdyn forward_dynamics", "growth",
-              "Pinocchio constraintDynamics", "growth", "ratio"]
+              "Pinocchio constraintDynamics", "growth", "ratio", "qdd agreement (rel.)"]
     emit("## Scaling: cost per call vs joints per arm (2 arms)")
     emit()
     emit(table(["joints per arm"] + header, joint_rows))

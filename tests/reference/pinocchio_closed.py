@@ -7,6 +7,7 @@ benchmarks (the peer coopdyn is timed against).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -75,9 +76,10 @@ class PinocchioConstrained:
         pin.initConstraintDynamics(self.ref.model, self.ref.data, self.cmodels, self.cdatas)
 
     @classmethod
-    def build(cls, system, state, tau) -> "PinocchioConstrained":
+    def build(cls, system, state, tau, *, fuse_payload: bool = False) -> "PinocchioConstrained":
+        """``fuse_payload``: the payload fixed to arm 0 (see :func:`build_reference`)."""
         base_pose = state.base_pose if system.fixed_base else None
-        ref = build_reference(system.description, base_pose=base_pose)
+        ref = build_reference(system.description, base_pose=base_pose, fuse_payload=fuse_payload)
         q, v = pin_state(ref, state)
         return cls(ref=ref, q=q, v=v, tau=cls.full_tau(ref, tau))
 
@@ -86,6 +88,12 @@ class PinocchioConstrained:
         t = np.zeros(ref.nv)
         t[ref.nb:ref.nb + ref.n_joints] = tau
         return t
+
+    def bound(self):
+        """``constraintDynamics`` at the prepared state with every argument bound
+        (``functools.partial``): the per-call work of a user who prepared it all once."""
+        return functools.partial(pin.constraintDynamics, self.ref.model, self.ref.data, self.q,
+                                 self.v, self.tau, self.cmodels, self.cdatas, self.prox)
 
     def forward(self, q=None, v=None, tau=None) -> np.ndarray:
         """``constraintDynamics``: (nv,) accelerations ``[base, joints, payload]``."""

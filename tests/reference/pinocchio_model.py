@@ -5,6 +5,9 @@ with Pinocchio's own SE3 algebra, so an agreement between the two is evidence, n
 
 The Pinocchio model is a free-flyer base (or the universe for a fixed base), the arms,
 and the payload as a second free body; the grasps become one 6-D rigid constraint each.
+With ``fuse_payload`` the payload is instead a body fixed to arm 0's last link (as coopdyn
+models it) and only the other arms' grasps are constraints: the smaller model a Pinocchio
+user would write for speed (the benchmarks' peer).
 Velocities in Pinocchio are ``[v; ω]`` in local frames; coopdyn's are ``[ω; v]``. The
 conversions live here and only here.
 """
@@ -45,10 +48,12 @@ class PinocchioReference:
     ee_frames: list[int]
     last_joints: list[int]
     arm_joint_ids: list[list[int]]
-    payload_joint: int | None
+    payload_joint: int | None            # the payload's free-flyer (None when fused or absent)
     grasp_frames: list[int]
     tool_placements: list[pin.SE3]
-    grasp_placements: list[pin.SE3]
+    grasp_placements: list[pin.SE3]      # each grasp in the payload frame
+    holder: int = 0                      # the joint carrying the payload (and its grasp frames)
+    holder_placement: pin.SE3 = field(default_factory=pin.SE3.Identity)  # payload frame in it
     data: pin.Data = field(init=False)
 
     def __post_init__(self):
@@ -117,13 +122,22 @@ class PinocchioReference:
         return np.concatenate(cols, axis=1)
 
     # -- constraints -------------------------------------------------------------------
+    @property
+    def fused(self) -> bool:
+        """The payload rides on arm 0's last link (no free body, no constraint for arm 0)."""
+        return self.payload_joint is None and bool(self.grasp_frames)
+
     def constraint_models(self):
-        """One 6-D rigid constraint per grasp, between EE frame and payload grasp frame."""
+        """One 6-D rigid constraint per grasp, between EE frame and payload grasp frame (arm 0's
+        is built in when the payload is fused to it)."""
         cms = pin.StdVec_RigidConstraintModel()
         for j, jid in enumerate(self.last_joints):
+            if self.fused and j == 0:
+                continue
             cms.append(pin.RigidConstraintModel(
                 pin.ContactType.CONTACT_6D, self.model, jid, self.tool_placements[j],
-                self.payload_joint, self.grasp_placements[j], pin.ReferenceFrame.LOCAL))
+                self.holder, self.holder_placement * self.grasp_placements[j],
+                pin.ReferenceFrame.LOCAL))
         return cms
 
     def closure_constraint_jacobian(self, q) -> np.ndarray:
@@ -139,8 +153,10 @@ class PinocchioReference:
 
 
 def build_reference(description: Description, base_pose: np.ndarray | None = None,
-                    urdf_loader=pinocchio_urdf_loader) -> PinocchioReference:
-    """Pinocchio model of ``description``; ``base_pose`` (4, 4) places a fixed base in the world."""
+                    urdf_loader=pinocchio_urdf_loader, *,
+                    fuse_payload: bool = False) -> PinocchioReference:
+    """Pinocchio model of ``description``; ``base_pose`` (4, 4) places a fixed base in the world;
+    ``fuse_payload`` fixes the payload to arm 0's last link (``T_o = T_e0 G_0⁻¹``)."""
     model = pin.Model()
     model.gravity = pin.Motion(np.array(description.gravity, float), np.zeros(3))
     base = description.base
@@ -166,20 +182,25 @@ def build_reference(description: Description, base_pose: np.ndarray | None = Non
         tools.append(tool)
         ee_frames.append(model.addFrame(pin.Frame(f"{arm.name}_ee", last, tool, pin.FrameType.OP_FRAME)))
     payload_joint, grasp_frames, grasps = None, [], []
+    holder, at = 0, pin.SE3.Identity()
     if description.payload is not None:
         p = description.payload
-        payload_joint = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "payload")
-        model.appendBodyToJoint(payload_joint, _inertia(p.mass, (0, 0, 0), p.inertia), pin.SE3.Identity())
-        for arm in description.arms:
-            g = next(g for g in p.grasps if g.arm == arm.name)
-            placement = _se3_pose(g.pose)
-            grasps.append(placement)
-            grasp_frames.append(model.addFrame(pin.Frame(f"grasp_{arm.name}", payload_joint, placement,
-                                                         pin.FrameType.OP_FRAME)))
+        grasps = [_se3_pose(next(g for g in p.grasps if g.arm == arm.name).pose)
+                  for arm in description.arms]
+        if fuse_payload:
+            holder, at = last_joints[0], tools[0] * grasps[0].inverse()
+        else:
+            holder = payload_joint = model.addJoint(0, pin.JointModelFreeFlyer(),
+                                                    pin.SE3.Identity(), "payload")
+        model.appendBodyToJoint(holder, _inertia(p.mass, (0, 0, 0), p.inertia), at)
+        for arm, placement in zip(description.arms, grasps):
+            grasp_frames.append(model.addFrame(pin.Frame(f"grasp_{arm.name}", holder,
+                                                         at * placement, pin.FrameType.OP_FRAME)))
     return PinocchioReference(model=model, floating=floating, ee_frames=ee_frames,
                               last_joints=last_joints, arm_joint_ids=arm_ids,
                               payload_joint=payload_joint, grasp_frames=grasp_frames,
-                              tool_placements=tools, grasp_placements=grasps)
+                              tool_placements=tools, grasp_placements=grasps, holder=holder,
+                              holder_placement=at)
 
 
 def _add_dh_arm(model, root, mount, arm: Arm):
