@@ -312,8 +312,8 @@ def test_base_rows_from_composites_equal_crba():
     case = make_case(rng, random_description(rng, [7, 4, 5], base="light"))
     s, st = case.system, case.state
     m, n = s.model, s.n_joints
-    Rb, pb = np.ascontiguousarray(st.base_rotation), st.arrays[0]
-    Rw, pw, _, _ = world_frames(m.bodies, m.arms, st.arrays[3], Rb, pb)
+    Rb, pb = np.ascontiguousarray(st.base_rotation), st._arrays[0]
+    Rw, pw, _, _ = world_frames(m.bodies, m.arms, st._arrays[3], Rb, pb)
     S, mass, h, Ib = np.empty((n, 6)), np.empty(n + 1), np.empty((n + 1, 3)), np.empty((n + 1, 3, 3))
     c_frame_into(m.bodies, m.system, Rb, pb, Rw, pw, S, mass, h, Ib)
     Hbb, Hbq = np.empty((6, 6)), np.empty((6, n))

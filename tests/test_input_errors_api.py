@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import coopdyn as cd
+from tests.systems import make_case, random_description
 
 
 @pytest.fixture(scope="module")
@@ -184,3 +185,28 @@ def test_trajectory_csv_names_and_rows_are_checked(servicer, tmp_path):
     assert len(one) == 1 and one.t[0] == tr.t[2] and tr.slice(np.int64(-1)).t[0] == tr.t[-1]
     with pytest.raises(TypeError, match="a slice, an integer or a 1-D index array"):
         tr.slice(np.zeros((2, 2), dtype=int))
+
+
+def test_a_state_survives_pickle_and_deepcopy_read_only(servicer):
+    import copy
+    import pickle
+    _, st = servicer
+    for twin in (pickle.loads(pickle.dumps(st)), copy.deepcopy(st)):
+        np.testing.assert_array_equal(twin.vector, st.vector)
+        for name in ("base_position", "base_quaternion", "base_twist", "q", "qd", "vector"):
+            assert not getattr(twin, name).flags.writeable, name
+        assert np.shares_memory(twin.q, twin.vector)
+        with pytest.raises(ValueError):
+            twin.q[0] = 1.0
+
+
+def test_consistent_accelerations_arguments(servicer):
+    s, st = servicer
+    with pytest.raises(ValueError, match="consistent_accelerations: give base_acc .* not both"):
+        cd.consistent_accelerations(s, st, np.zeros(6), base_acc=np.zeros(6),
+                                    base_wrench=np.zeros(6))
+    rng = np.random.default_rng(11)
+    case = make_case(rng, random_description(rng, [3, 3], base="fixed"))   # 3 + 3 joints, 2 arms
+    for demand in (1.0, 1e-9):         # infeasible either way: the test is relative to it
+        with pytest.raises(ValueError, match="cannot give the payload this acceleration"):
+            cd.consistent_accelerations(case.system, case.state, np.r_[0, 0, 0, demand, 0, 0])

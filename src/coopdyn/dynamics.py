@@ -161,6 +161,14 @@ _RNEA = Entry(_rnea.rnea_state, inputs=(4, 5, 6))
 _ABA = Entry(_aba.aba_state, inputs=(4, 5, 6))
 
 
+def _one_base_argument(what: str, base_acc, base_wrench) -> None:
+    """Free-flying takes ``base_acc`` (the base wrench follows), free-floating under thrust
+    ``base_wrench`` (the base acceleration follows): never both."""
+    if base_acc is not None and base_wrench is not None:
+        raise ValueError(f"{what}: give base_acc (the base wrench is then solved) or "
+                         "base_wrench (the base acceleration is then solved), not both")
+
+
 def _nonfinite(what: str, **inputs):
     """The error for a kernel's ``STATUS_NONFINITE``, naming the first non-finite of ``inputs``
     (only ever built on that path: the hot path pays nothing for the name)."""
@@ -221,9 +229,7 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
     m = system.model
     qdd = check_vector("qdd", qdd, m.n_joints, finite=False, read_only=True)
     solve_base = base_acc is None
-    if not solve_base and base_wrench is not None:
-        raise ValueError("inverse_dynamics: give base_acc (the base wrench is then solved) or "
-                         "base_wrench (the base acceleration is then solved), not both")
+    _one_base_argument("inverse_dynamics", base_acc, base_wrench)
     if internal_wrenches is not None and not m.has_payload:
         raise ValueError(f"inverse_dynamics: internal_wrenches need a payload, and "
                          f"{system.name!r} has none")
@@ -352,12 +358,15 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
         (default zeros).
     base_wrench : (6,) a known thruster wrench (base frame, N·m and N) under which the base
         reacts when ``base_acc`` is None (default zero).
-    Returns ``(qdd (n,) rad/s² or m/s², base_acc (6,) base frame, rad/s² and m/s²)``. Raises ValueError if the arms cannot follow
-    (least-squares residual above 1e-8 of the demand).
+    Returns ``(qdd (n,) rad/s² or m/s², base_acc (6,) base frame, rad/s² and m/s²)``. Raises
+    ValueError if the arms cannot follow (least-squares residual above 1e-8 of the largest
+    term of the demand: the payload, velocity and base accelerations the grasps need), or for
+    ``base_acc`` together with ``base_wrench``. A fixed base ignores both.
     """
     check_state(system, state)
     if not system.has_payload:
         raise ValueError("consistent_accelerations needs a payload")
+    _one_base_argument("consistent_accelerations", base_acc, base_wrench)
     m = system.model
     a_o = check_vector("payload_acc", payload_acc, 6, read_only=True)
     if m.fixed_base:
@@ -373,8 +382,8 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     n = m.n_joints
     out = np.empty(n + 8)
     _CONSISTENT.call(m.bodies, m.arms, m.system, state._buffer, a_o, ab, known, mode, pref, out)
-    residual, scale = out.item(n + 6), out.item(n + 7)
-    if residual > 1e-8 * scale:
+    residual, demand = out.item(n + 6), out.item(n + 7)
+    if residual > 1e-8 * demand:
         raise ValueError(f"consistent_accelerations: the arms cannot give the payload this "
                          f"acceleration (residual {residual:.3g})")
     return out[:n], out[n:n + 6]

@@ -18,6 +18,7 @@ from coopdyn.algorithms import closure as _closure
 from coopdyn.algorithms import momentum as _mom
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import payload as _pay
+from coopdyn.model.compiled import REVOLUTE
 from coopdyn.state import State, check_count, check_positive, check_state, check_vector
 
 _NO_XI = np.zeros((0, 6))
@@ -32,7 +33,18 @@ _MOMENTUM = Entry(_obs.momentum_state_into)
 
 
 class ClosureError(RuntimeError):
-    """The grasp loops could not be closed (or held closed)."""
+    """The grasp loops could not be closed (or held closed).
+
+    From :func:`close_chain`: ``state`` the configuration reached, ``closure_errors`` (m,)
+    the largest error of each arm there (rad or m), ``arm`` the name of the worst,
+    ``iterations`` the Newton iterations taken (None elsewhere).
+    """
+
+    def __init__(self, message: str, *, state=None, closure_errors=None, arm=None,
+                 iterations=None):
+        super().__init__(message)
+        self.state, self.closure_errors, self.arm, self.iterations = \
+            state, closure_errors, arm, iterations
 
 
 _Frames = namedtuple("_Frames", "Rb pb E r Rw pw ee_R ee_p")
@@ -257,12 +269,16 @@ def close_chain(system, state: State, *, move_first_arm: bool = False, tol: floa
                 max_iterations: int = 100) -> State:
     """Close every grasp loop by damped Newton iteration on the joints.
 
-    Arm 0 fixes the payload pose; the other arms' joints move to the least change that
-    closes their grasps. With ``move_first_arm`` arm 0 moves too (needed when arms have
-    fewer than six joints). The base pose and all rates are kept.
+    Arm 0 fixes the payload pose; the other arms' joints move, each Newton step the least
+    change (to first order) that closes their grasps and no coordinate more than
+    :data:`~coopdyn.algorithms.closure.MAX_STEP` per step; revolute joints end within half a
+    turn of where they started. With ``move_first_arm`` arm 0 moves too (needed when arms have
+    fewer than six joints). The base pose and all rates are kept. Joint limits are not
+    enforced: compare the result with ``system.model.bodies["lower"]`` / ``["upper"]``.
 
-    Raises :class:`ClosureError` if the largest closure error stays above ``tol``
-    (rad or m) — e.g. when the guess is too far or a grasp is out of reach.
+    Raises :class:`ClosureError` (with the configuration reached, see there) if the largest
+    closure error stays above ``tol`` (rad or m): the guess is too far, a grasp is out of reach,
+    ``max_iterations`` ran out, or ``tol`` is below rounding.
     """
     check_state(system, state)
     tol = check_positive("close_chain: tol", tol, " (rad, m)")
@@ -277,13 +293,42 @@ def close_chain(system, state: State, *, move_first_arm: bool = False, tol: floa
         s = m.arm_slice(0)
         Winv[nb + s.start:nb + s.stop, nb + s.start:nb + s.stop] = 0.0
     q, Rb, pb, err, it = _closure.close_chain_newton(
-        m.bodies, m.arms, m.system, state.arrays[3], state.base_rotation, state.arrays[0], Winv,
-        tol, max_iterations)
+        m.bodies, m.arms, m.system, state._arrays[3], state.base_rotation, state._arrays[0], Winv,
+        tol, max_iterations, _closure.MAX_STEP)
+    reached = state.replace(q=_near(m, q, state.q))
     if not err <= tol:
-        raise ClosureError(f"close_chain: the grasps did not close (largest closure error "
-                           f"{err:.3g} after {it} iterations, tolerance {tol:.3g}); start nearer "
-                           f"a closed configuration{'' if move_first_arm else ' or pass move_first_arm=True'}")
-    return state.replace(q=q)
+        raise _closure_failure(system, reached, err, tol, it, max_iterations, move_first_arm)
+    return reached
+
+
+def _near(model, q: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """``q`` with each revolute joint more than half a turn from ``start`` moved by whole turns
+    to within half a turn of it (the same closure: the kinematics repeat every turn)."""
+    d = q - start
+    far = (model.bodies["joint_type"] == REVOLUTE) & (np.abs(d) > np.pi)
+    q = q.copy()
+    q[far] = start[far] + (d[far] + np.pi) % (2.0 * np.pi) - np.pi
+    return q
+
+
+def _closure_failure(system, reached: State, err: float, tol: float, iterations: int,
+                     max_iterations: int, move_first_arm: bool) -> ClosureError:
+    """The :class:`ClosureError` of a :func:`close_chain` that stopped at ``reached``: it names
+    the worst arm and gives the advice that fits why it stopped."""
+    errors = np.abs(forward_kinematics(system, reached).closure_error).max(axis=1)
+    arm = system.arm_names[int(np.argmax(errors))]
+    if iterations >= max_iterations:
+        advice = (f"the iteration limit ({max_iterations}) was reached: raise max_iterations or "
+                  "start nearer a closed configuration")
+    elif err < 1e-12:
+        advice = f"the tolerance is below the rounding level reached here ({err:.1e})"
+    else:
+        advice = "start nearer a closed configuration" + \
+            ("" if move_first_arm else " or pass move_first_arm=True")
+    return ClosureError(f"close_chain: the grasps did not close (largest closure error {err:.3g} "
+                        f"at arm {arm!r} after {iterations} iterations, tolerance {tol:.3g}); "
+                        f"{advice}", state=reached, closure_errors=errors, arm=arm,
+                        iterations=iterations)
 
 
 def project_velocity(system, state: State, *, metric: str = "kinetic") -> State:

@@ -116,8 +116,13 @@ class State:
         return cls(base_position=x[0:3], base_quaternion=x[3:7], base_twist=x[7:13],
                    q=x[13:13 + n], qd=x[13 + n:])
 
+    def __reduce__(self):
+        """Pickle and deepcopy as the packed vector: the copy is a State like any other, its
+        fields read-only views of its own buffer."""
+        return State.from_vector, (np.array(self.vector),)
+
     @functools.cached_property
-    def arrays(self):
+    def _arrays(self):
         """``(p_b, quat_b, V_b, q, q̇)`` as writeable views of the kernels' buffer (internal:
         read-only and writeable arrays are distinct types to the compiler; one set is kept)."""
         x = self._buffer

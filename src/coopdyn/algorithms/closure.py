@@ -96,9 +96,16 @@ def apply_step(q, Rb, pb, delta, nb):
     return q_new, matmul(Rb, so3_exp(delta[:3])), pb + matvec(Rb, delta[3:6])
 
 
+MAX_STEP = 0.2
+"""Largest change of any coordinate in one Newton step of :func:`coopdyn.close_chain` (rad or
+m): a trust region, so that an iteration from a poor start cannot jump to another branch of
+the arm's inverse kinematics."""
+
+
 @jit
-def close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, max_iterations):
-    """Damped Newton on ``(base pose, q)`` until every closure error is below ``tol``.
+def close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, max_iterations, max_step):
+    """Damped Newton on ``(base pose, q)`` until every closure error is below ``tol``, each step
+    at most ``max_step`` in every coordinate (``inf``: no limit).
 
     ``Winv`` (nv, nv) is the inverse metric of the step; zero rows and columns hold those
     coordinates fixed. Returns ``(q, Rb, pb, max |error|, iterations)``.
@@ -113,7 +120,11 @@ def close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, max_iteration
         G = constraint_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p)
         improved = False
         for _ in range(30):
-            q_try, Rb_try, pb_try = apply_step(q, Rb, pb, weighted_step(G, Winv, e, damping), nb)
+            delta = weighted_step(G, Winv, e, damping)
+            longest = np.max(np.abs(delta))
+            if longest > max_step:
+                delta *= max_step / longest
+            q_try, Rb_try, pb_try = apply_step(q, Rb, pb, delta, nb)
             e_try, Rw_try, pw_try, ee_try = closure_residual(bodies, arms, q_try, Rb_try, pb_try)
             norm_try = np.sqrt(np.sum(e_try * e_try))
             if norm_try < norm:

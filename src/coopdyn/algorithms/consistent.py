@@ -85,7 +85,9 @@ def base_inertia_rows_into(bodies, Rb, S, mass, h, Ib, Hbb, Hbq):
 @jit
 def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_acc, base_acc,
                               base_wrench, mode, qdd_preferred):
-    """``(qdd (n,), base_acc (6,), residual (6m,))`` realising ``payload_acc`` ``[ω̇; a_com]`` (world).
+    """``(qdd (n,), base_acc (6,), residual (6m,), demand)`` realising ``payload_acc``
+    ``[ω̇; a_com]`` (world); ``demand`` is the largest entry of the terms the arms must
+    produce (payload, velocity and base terms), the scale of the residual.
 
     mode: FIXED, FREE_FLYING (``base_acc`` given, body-frame twist derivative) or FREE_FLOATING
     (the base reacts to the arms under the known ``base_wrench`` (6,), zero when none).
@@ -104,7 +106,9 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     ee_accelerations_c_into(arms, ee_p, pb, v, a_bias, np.zeros(3), Jdnu)    # J̇ν
     Wdv = np.empty(6 * m)
     grasp_velocity_terms_into(offsets, v_o, Wdv)
-    rhs = matvec(W, payload_acc) + Wdv - Jdnu.reshape(-1)
+    Wa = matvec(W, payload_acc)
+    rhs = Wa + Wdv - Jdnu.reshape(-1)
+    demand = max(np.max(np.abs(Wa)), np.max(np.abs(Wdv)), np.max(np.abs(Jdnu)))
     nb = 0 if mode == FIXED else 6
     J = stacked_jacobian(bodies, arms, system, Rb, pb, Rw, pw, ee_p)
     Jq = np.ascontiguousarray(J[:, nb:])
@@ -117,7 +121,9 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
     if mode == FREE_FLYING:
         for k in range(6):
             ab[k] = base_acc[k]
-        rhs -= matvec(Jb, ab)
+        base_term = matvec(Jb, ab)
+        rhs -= base_term
+        demand = max(demand, np.max(np.abs(base_term)))
     elif mode == FREE_FLOATING:
         Cb = base_bias(bodies, arms, system, Rb, pb, S, mass, h, Ib, v0, v, a_bias, ee_p)
         B = np.empty((6, 6))
@@ -128,22 +134,26 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
         Hbb_Hbq, ok = cholesky_solve_columns(Hbb, Hbq)
         Hbb_c0, ok = cholesky_solve(Hbb, c0)
         Jq = Jq - matmul(Jb, Hbb_Hbq)            # a_b = −H_bb⁻¹ (c0 + H_bq q̈)
-        rhs += matvec(Jb, Hbb_c0)
+        base_term = matvec(Jb, Hbb_c0)
+        rhs += base_term
+        demand = max(demand, np.max(np.abs(base_term)))
     # least-norm least-squares change from the preferred q̈: x = Jqᵀ (Jq Jqᵀ)⁺ (rhs − Jq q̈*)
     JJ = matmul(Jq, np.ascontiguousarray(Jq.T))
-    x = qdd_preferred + matvec_t(Jq, psd_pinv_solve(JJ, rhs - matvec(Jq, qdd_preferred)))
+    preferred = matvec(Jq, qdd_preferred)
+    demand = max(demand, np.max(np.abs(preferred)))
+    x = qdd_preferred + matvec_t(Jq, psd_pinv_solve(JJ, rhs - preferred))
     if mode == FREE_FLOATING:
         ab = -(Hbb_c0 + matvec(Hbb_Hbq, x))
-    return x, ab, matvec(Jq, x) - rhs
+    return x, ab, matvec(Jq, x) - rhs, demand
 
 
 @jit
 def accelerations_for_payload_state_into(bodies, arms, system, x, payload_acc, base_acc,
                                          base_wrench, mode, qdd_preferred, out):
     """:func:`accelerations_for_payload` at the state vector ``x`` (13 + 2n,), packed into ``out``
-    (n + 8,): ``[q̈ n, base_acc 6, largest |residual|, max(1, largest |payload_acc|)]``."""
+    (n + 8,): ``[q̈ n, base_acc 6, largest |residual|, demand]``."""
     n = bodies.shape[0]
-    qdd, ab, res = accelerations_for_payload(
+    qdd, ab, res, demand = accelerations_for_payload(
         bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n], base_rotation(x[3:7]), x[0:3],
         x[7:13], payload_acc, base_acc, base_wrench, mode, qdd_preferred)
     for i in range(n):
@@ -151,4 +161,4 @@ def accelerations_for_payload_state_into(bodies, arms, system, x, payload_acc, b
     for k in range(6):
         out[n + k] = ab[k]
     out[n + 6] = np.max(np.abs(res))
-    out[n + 7] = max(1.0, np.max(np.abs(payload_acc)))
+    out[n + 7] = demand

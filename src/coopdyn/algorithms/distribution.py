@@ -46,37 +46,47 @@ def minimum_norm_distribution(offsets, l2, f_o):
 
 @jit
 def minimum_norm_distribution_into(offsets, l2, f_o, f_e):
-    """:func:`minimum_norm_distribution` into ``f_e`` (m, 6)."""
+    """:func:`minimum_norm_distribution` into ``f_e`` (m, 6).
+
+    Solved in the scaled unknowns ``μ = diag(ℓ 1, 1) λ`` with offsets ``ρ_j = r_j / ℓ``, where
+    ``Σ_j W_jᵀ Q⁻¹ W_j`` is of order one whatever ``ℓ`` (it scales as ``ℓ²`` in ``λ``: grasps
+    1e-7 m from the COM made its factor meaningless).
+    """
     m = offsets.shape[0]
-    G = np.zeros((6, 6))                  # Σ_j W_jᵀ Q⁻¹ W_j
+    ell = np.sqrt(l2)
+    G = np.zeros((6, 6))                  # D⁻¹ (Σ_j W_jᵀ Q⁻¹ W_j) D⁻¹, D = diag(ℓ 1, 1)
     for j in range(m):
-        r = offsets[j]
-        rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+        r0, r1, r2 = offsets[j, 0] / ell, offsets[j, 1] / ell, offsets[j, 2] / ell
+        rho = (r0, r1, r2)
+        rr = r0 * r0 + r1 * r1 + r2 * r2
         for a in range(3):
-            G[a, a] += l2 + rr
+            G[a, a] += 1.0 + rr
             G[3 + a, 3 + a] += 1.0
             for b in range(3):
-                G[a, b] -= r[a] * r[b]
-        # coupling: W_jᵀ Q⁻¹ W_j = [[ℓ² 1 − r̃ r̃, r̃], [−r̃, 1]]
-        G[0, 4] -= r[2]
-        G[0, 5] += r[1]
-        G[1, 3] += r[2]
-        G[1, 5] -= r[0]
-        G[2, 3] -= r[1]
-        G[2, 4] += r[0]
+                G[a, b] -= rho[a] * rho[b]
+        # coupling: [[1 − ρ̃ ρ̃, ρ̃], [−ρ̃, 1]]
+        G[0, 4] -= r2
+        G[0, 5] += r1
+        G[1, 3] += r2
+        G[1, 5] -= r0
+        G[2, 3] -= r1
+        G[2, 4] += r0
     for a in range(3):
         for b in range(3):
             G[3 + b, a] = G[a, 3 + b]
-    lam = f_o.copy()
-    cholesky_factor_into(G, G)            # positive definite: ℓ² > 0 and the force block is m 1
-    forward_substitute(G, lam)
-    back_substitute(G, lam)
-    for j in range(m):                    # f_j = Q⁻¹ W_j λ = [ℓ² λ_n; λ_f − r_j × λ_n]
-        r = offsets[j]
-        f_e[j, 0], f_e[j, 1], f_e[j, 2] = l2 * lam[0], l2 * lam[1], l2 * lam[2]
-        f_e[j, 3] = lam[3] - (r[1] * lam[2] - r[2] * lam[1])
-        f_e[j, 4] = lam[4] - (r[2] * lam[0] - r[0] * lam[2])
-        f_e[j, 5] = lam[5] - (r[0] * lam[1] - r[1] * lam[0])
+    mu = np.empty(6)
+    for a in range(3):
+        mu[a] = f_o[a] / ell
+        mu[3 + a] = f_o[3 + a]
+    cholesky_factor_into(G, G)            # positive definite, eigenvalues of order m
+    forward_substitute(G, mu)
+    back_substitute(G, mu)
+    for j in range(m):                    # f_j = Q⁻¹ W_j λ = [ℓ μ_n; μ_f − ρ_j × μ_n]
+        r0, r1, r2 = offsets[j, 0] / ell, offsets[j, 1] / ell, offsets[j, 2] / ell
+        f_e[j, 0], f_e[j, 1], f_e[j, 2] = ell * mu[0], ell * mu[1], ell * mu[2]
+        f_e[j, 3] = mu[3] - (r1 * mu[2] - r2 * mu[1])
+        f_e[j, 4] = mu[4] - (r2 * mu[0] - r0 * mu[2])
+        f_e[j, 5] = mu[5] - (r0 * mu[1] - r1 * mu[0])
 
 
 @jit

@@ -87,7 +87,10 @@ def project_state(bodies, arms, system, x, tol, fail_tol):
     e, Rw, pw, ee_p = closure_residual(bodies, arms, q, Rb, pb)
     if np.max(np.abs(e)) > tol:
         Winv = _metric_inverse(bodies, arms, system, q, Rb, pb)
-        q, Rb, pb, err, it = close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol, np.int64(20))  # not a literal: one compiled variant
+        # the step's drift is small; no trust region (a large one is a broken run, and the
+        # momentum check or the failure below reports it)
+        q, Rb, pb, err, it = close_chain_newton(bodies, arms, system, q, Rb, pb, Winv, tol,
+                                                np.int64(20), np.inf)  # not literals: one variant
         if not err <= fail_tol:
             return y, PROJECTION_FAILED
         quat = rotation_to_quat(Rb)
