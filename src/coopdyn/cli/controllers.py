@@ -121,21 +121,17 @@ def _joint_pd(block, system, state):
         q_ref = system.model.home
     else:
         q_ref = arm_values(system, block.targets, state.q, "controller.targets")
-    kp, kd = _joint_gains(block, system, state)
+    kp, kd, _ = _joint_gains(block, system, state)
     return JointPD(system, q_ref, kp, kd, bias_compensation=block.bias_compensation)
 
 
-def _joint_inertias(system: cd.System, state: cd.State) -> np.ndarray:
-    """``H_ii`` (n,) of every joint at ``state``, kg·m² or kg."""
-    return np.diag(cd.mass_matrix(system, state))[-system.n_joints:]
-
-
-def _joint_gains(block: schema.JointPDBlock, system, state) -> tuple[np.ndarray, np.ndarray]:
-    """``(k_p, k_d)`` (n,) per joint: the block's values, else from its bandwidth."""
+def _joint_gains(block: schema.JointPDBlock, system, state):
+    """``(k_p, k_d, H_ii)`` (n,) per joint: the block's gains, else from its bandwidth and each
+    joint's inertia ``H_ii`` at ``state`` (kg·m² or kg)."""
     kp, kd = second_order(block.bandwidth, block.damping)
-    H = _joint_inertias(system, state)
+    H = np.diag(cd.mass_matrix(system, state))[-system.n_joints:]
     return (kp * H if block.kp is None else np.full(system.n_joints, block.kp),
-            kd * H if block.kd is None else np.full(system.n_joints, block.kd))
+            kd * H if block.kd is None else np.full(system.n_joints, block.kd), H)
 
 
 def loop_rates(block, base: schema.BaseBlock, system: cd.System,
@@ -152,8 +148,7 @@ def loop_rates(block, base: schema.BaseBlock, system: cd.System,
         rates += [("controller.gain", block.gain),
                   ("controller.velocity_gain", block.velocity_gain)]
     elif isinstance(block, schema.JointPDBlock):
-        kp, kd = _joint_gains(block, system, state)
-        H = _joint_inertias(system, state)
+        kp, kd, H = _joint_gains(block, system, state)
         omega = np.maximum(np.sqrt(kp / H), kd / (2.0 * H))
         worst = int(np.argmax(omega))
         rates.append((f"controller (joint {system.joint_names[worst]})", float(omega[worst])))
