@@ -10,6 +10,7 @@ import coopdyn as cd
 from tests.reference.pinocchio_dynamics import (
     closed_chain_kkt, generalized_force, payload_world_acceleration, tip_forces,
 )
+from tests.reference.pinocchio_closed import PinocchioConstrained
 from tests.reference.pinocchio_model import build_reference
 from tests.systems import CONFIGS, assert_rel, make_case, random_description
 from tests.urdf_cases import CASE_NAMES, build_case
@@ -137,6 +138,25 @@ def test_forward_dynamics_against_constraint_dynamics(case):
     assert_rel(fd.qdd, qdd, rtol=1e-8, what="qdd vs constraintDynamics")
     if not case.system.fixed_base:
         assert_rel(fd.base_acc, base_acc, rtol=1e-8, what="base acc vs constraintDynamics")
+
+
+def test_forward_dynamics_against_the_fused_payload_model(case):
+    """The benchmarks' peer: the payload fixed to arm 0's last link, one constraint per other
+    arm (proximal iterations for the over-constrained cases, as above)."""
+    rng = np.random.default_rng(7)
+    n = case.system.n_joints
+    tau = rng.normal(size=n) * 5.0
+    fb = rng.normal(size=6) * 20.0 if not case.system.fixed_base else np.zeros(6)
+    peer = PinocchioConstrained.build(case.system, case.state, tau, fuse_payload=True)
+    assert peer.ref.nv == (0 if case.system.fixed_base else 6) + n
+    assert len(peer.cmodels) == (case.system.n_arms - 1 if case.system.has_payload else 0)
+    peer.prox = pin.ProximalSettings(1e-13, 1e-10, 1000)
+    a = peer.forward(tau=generalized_force(peer.ref, fb, tau))
+    fd = cd.forward_dynamics(case.system, case.state, tau, base_wrench=fb)
+    base_acc, qdd = peer.split(a)
+    assert_rel(fd.qdd, qdd, rtol=1e-9, what="qdd vs constraintDynamics (payload fused)")
+    if not case.system.fixed_base:
+        assert_rel(fd.base_acc, base_acc, rtol=1e-9, what="base acc (payload fused)")
 
 
 def test_inverse_dynamics_round_trip(case):
