@@ -187,3 +187,28 @@ def test_payload_inertia_about_base_origin(seed, d, mass):
     rigid_inertia_matrix_into(mass, mass * d, I_o + mass * (d @ d * np.eye(3) - np.outer(d, d)),
                               expected)
     np.testing.assert_allclose(A, expected, rtol=1e-13, atol=1e-12)
+
+
+def test_rpy_keeps_its_digits_up_to_the_gimbal_lock():
+    """``atan2`` for the pitch and roll kept down to the lock itself (``arcsin`` lost digits as
+    1/cos(pitch), and roll was forced to 0 within 1.4e-6 rad of the lock)."""
+    rng = np.random.default_rng(4)
+    for distance in (1e-4, 1e-6, 1.4e-6, 1e-8, 1e-10, 0.0):
+        for sign in (1.0, -1.0):
+            r, y = rng.uniform(-3.0, 3.0, 2)
+            R = sp.rpy_to_rotation(np.array([r, sign * (np.pi / 2 - distance), y]))
+            back = sp.rpy_to_rotation(sp.rotation_to_rpy(R))
+            assert np.linalg.norm(sp.so3_log(back.T @ R)) <= 1e-15, distance
+
+
+def test_se3_exp_translation_near_small_angles():
+    """``(1 − cos θ)/θ²`` as ``½ (sin(θ/2)/(θ/2))²``: no cancellation above the series range."""
+    import pinocchio as pin
+    rng = np.random.default_rng(5)
+    for theta in (1e-9, 9.9e-7, 1.01e-6, 2e-6, 1e-5, 1e-3, 9.9e-3, 1.01e-2, 0.5):
+        w = rng.normal(size=3)
+        w *= theta / np.linalg.norm(w)
+        v = rng.normal(size=3)
+        T = sp.se3_exp(np.concatenate([w, v]))
+        ref = pin.exp6(pin.Motion(v, w)).homogeneous
+        assert np.abs(T[:3, 3] - ref[:3, 3]).max() <= 1e-14 * np.linalg.norm(v), theta

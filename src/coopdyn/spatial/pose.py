@@ -57,11 +57,13 @@ def se3_exp(xi):
     w = xi[:3]
     v = xi[3:]
     theta = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-    if theta < 1e-6:
-        a, b = 0.5, 1.0 / 6.0
+    half = 0.5 * theta
+    a = 0.5 if theta < 1e-8 else 0.5 * (np.sin(half) / half) ** 2   # (1 − cos θ)/θ², no cancellation
+    t2 = theta * theta
+    if theta < 1e-2:                                     # (θ − sin θ)/θ³ by its series
+        b = 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0
     else:
-        a = (1.0 - np.cos(theta)) / (theta * theta)
-        b = (theta - np.sin(theta)) / (theta * theta * theta)
+        b = (theta - np.sin(theta)) / (t2 * theta)
     V = np.eye(3) + a * skew(w) + b * skew_squared(w)
     t = np.zeros(3)
     matvec3_add_into(V, v, 1.0, t)                          # t = V v

@@ -209,9 +209,12 @@ def rpy_to_rotation(rpy):
 
 @jit
 def rotation_to_rpy(R):
-    """Rotation matrix (3, 3) → URDF roll-pitch-yaw (3,) in rad; roll = 0 at gimbal lock."""
-    sp = min(1.0, max(-1.0, -R[2, 0]))
-    pitch = np.arcsin(sp)
-    if abs(sp) > 1.0 - 1e-12:
+    """Rotation matrix (3, 3) → URDF roll-pitch-yaw (3,) in rad; roll = 0 at gimbal lock.
+
+    The pitch is ``atan2(−R₂₀, |(R₀₀, R₁₀)|)``, exact to rounding up to the lock (``arcsin``
+    amplified rounding by 1/cos(pitch) there).
+    """
+    pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
+    if np.hypot(R[2, 1], R[2, 2]) < 1e-14:              # the lock: roll and yaw are one angle
         return np.array([0.0, pitch, np.arctan2(-R[0, 1], R[1, 1])])
     return np.array([np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])])
