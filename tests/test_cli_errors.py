@@ -423,3 +423,45 @@ def test_a_turn_over_half_a_revolution_is_a_warning(tmp_path):
     assert r.exit_code == 0, r.output
     assert "warning: controller.path.waypoints[0].rpy: an angle over 180° is reached the short " \
         "way round" in r.stdout
+
+
+# -- 13. output files, from the audit of the results folder ----------------------------------------
+def test_a_file_that_cannot_be_written_is_named_after_the_table(tmp_path, monkeypatch):
+    import errno
+
+    from coopdyn.io import atomic
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(atomic.os, "fsync", full)
+    out = tmp_path / "out"
+    doc = short()
+    doc["outputs"]["files"] = ["npz", "summary"]
+    r = invoke("run", write(tmp_path / "s.yaml", doc), "--duration", FEW_STEPS, "--out", out)
+    assert r.exit_code == cli_app.EXIT_OUTPUT, r.output
+    assert r.stderr.strip().splitlines()[-1] == (f"error: cannot write {out / 'trajectory.npz'}: "
+                                                 "No space left on device")
+    assert "payload position error" in r.stdout and "Traceback" not in r.output
+    assert not list(out.glob("*.tmp")) and not list(out.glob(".*.tmp"))
+
+
+def test_temporary_files_a_killed_run_left_are_removed(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    leftover = out / ".joints.png.x1y2z3.tmp"
+    leftover.write_bytes(b"")
+    mine = out / ".notes.txt.tmp"                       # not one of coopdyn's: kept
+    mine.write_text("x")
+    r = invoke("run", "--duration", FEW_STEPS, "--out", out)
+    assert r.exit_code == 0, r.output
+    assert not leftover.exists() and mine.exists()
+
+
+def test_atomic_write_names_the_file_it_could_not_write(tmp_path):
+    from coopdyn.io.atomic import WriteError, atomic_write_text
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    with pytest.raises(WriteError) as info:
+        atomic_write_text(blocker / "sub" / "out.txt", "data")
+    assert info.value.filename == str(blocker / "sub" / "out.txt")

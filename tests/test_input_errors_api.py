@@ -181,6 +181,10 @@ def test_trajectory_csv_names_and_rows_are_checked(servicer, tmp_path):
     tr.to_csv(tmp_path / "t.csv", arm_names=["base", "payload"])   # names that could collide
     header = (tmp_path / "t.csv").read_text().splitlines()[0].split(",")
     assert len(set(header)) == len(header) and "ee[base]_fx" in header and "base_fx" in header
+    import csv
+    tr.to_csv(tmp_path / "t.csv", arm_names=['arm, "A"', "b"])          # quoted, not split
+    rows = list(csv.reader((tmp_path / "t.csv").open()))
+    assert len(rows[0]) == len(rows[1]) and 'ee[arm, "A"]_nx' in rows[0]
     one = tr.slice(2)
     assert len(one) == 1 and one.t[0] == tr.t[2] and tr.slice(np.int64(-1)).t[0] == tr.t[-1]
     with pytest.raises(TypeError, match="a slice, an integer or a 1-D index array"):

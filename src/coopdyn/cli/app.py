@@ -26,7 +26,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_FAULT, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+EXIT_OK, EXIT_INTERNAL, EXIT_INPUT, EXIT_FAULT, EXIT_OUTPUT, EXIT_INTERRUPTED = 0, 1, 2, 3, 4, 130
 
 app = typer.Typer(name="coopdyn", add_completion=False, no_args_is_help=True,
                   pretty_exceptions_enable=False, rich_markup_mode=None,
@@ -94,6 +94,7 @@ def compile_notice(console: Console) -> Iterator[None]:
 @contextmanager
 def guarded(debug: bool) -> Iterator[None]:
     """Turn every error into one line on stderr and an exit code (``--debug``: traceback too)."""
+    from coopdyn.io.atomic import WriteError
     from coopdyn.model.errors import ModelError
 
     try:
@@ -102,6 +103,8 @@ def guarded(debug: bool) -> Iterator[None]:
         raise
     except ModelError as err:
         _fail(err.line(), EXIT_INPUT, debug, more=err.more)
+    except WriteError as err:
+        _fail(f"cannot write {err.filename}: {err.strerror}", EXIT_OUTPUT, debug)
     except OSError as err:
         where = f"{err.filename}: " if err.filename else ""
         _fail(f"{where}{err.strerror or err}", EXIT_INPUT, debug)
@@ -176,7 +179,8 @@ def run(scenario: Annotated[Optional[str], typer.Argument(
     with guarded(debug), compile_notice(stderr()):
         from coopdyn.cli.run import simulate_scenario, write_results
         from coopdyn.cli.scenario import load_scenario
-        from coopdyn.cli.summary import status_line, system_line, table
+        from coopdyn.cli.summary import status_line, summarize, system_line, table
+        from coopdyn.io.atomic import WriteError
 
         s = load_scenario(scenario, duration=duration)
         folder = results_folder(out, s)
@@ -188,9 +192,13 @@ def run(scenario: Annotated[Optional[str], typer.Argument(
         live = progress and err.is_terminal
         with _progress_bar(s.duration, live) as report:
             traj = simulate_scenario(s, report)
-        with err.status(f"writing {folder}/") if live else nullcontext():
-            result = write_results(s, traj, folder, _state["written"])
         console = stdout()
+        try:
+            with err.status(f"writing {folder}/") if live else nullcontext():
+                result = write_results(s, traj, folder, _state["written"])
+        except WriteError:             # the table still shows what the run computed
+            show(console, table(summarize(s, traj)))
+            raise
         show(console, table(result.summary))
         console.print(status_line(result.summary), markup=False)
         console.print(results_line(result), markup=False)

@@ -31,7 +31,7 @@ from typing import Callable, Iterator
 import coopdyn as cd
 from coopdyn.cli.scenario import Scenario, scenario_settings
 from coopdyn.cli.summary import Summary, summarize
-from coopdyn.io.atomic import atomic_write_text
+from coopdyn.io.atomic import WriteError, atomic_write_text, temporary_names
 
 GIF_NAME = "animation.gif"
 DATA_NAMES = {"npz": "trajectory.npz", "csv": "trajectory.csv", "summary": "summary.json"}
@@ -160,11 +160,15 @@ def _writers(scenario, traj, summary, out: Path, wanted: set) -> list[Callable]:
 
 
 def remove_stale(out: Path, files: list[Path]) -> tuple[str, ...]:
-    """Remove the files named in :data:`OWNED` that are in ``out`` but not in ``files``."""
+    """Remove the files named in :data:`OWNED` that are in ``out`` but not in ``files``, and
+    the temporary files a killed run left of any of them (not reported: never results)."""
     keep = {p.name for p in files}
     stale = tuple(name for name in OWNED if name not in keep and (out / name).is_file())
     for name in stale:
         (out / name).unlink()
+    for name in OWNED:
+        for leftover in out.glob(temporary_names(name)):
+            leftover.unlink(missing_ok=True)
     return stale
 
 
@@ -211,6 +215,8 @@ def run_side_by_side(tasks: list[Callable[[], list[Path]]]) -> list[list[Path]]:
         except EOFError:
             status, value = "error", ("the worker process died", "")
         child.join()
+        if status == "write-error":
+            raise WriteError(*value)
         if status == "error":
             err = RuntimeError(f"drawing failed in a worker process: {value[0]}")
             err.add_note(value[1])
@@ -230,6 +236,8 @@ def _child(task, send) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent decides what Ctrl-C does
     try:
         send.send(("ok", task()))
+    except WriteError as err:      # a file it could not write: named, as in the parent
+        send.send(("write-error", (err.errno, err.strerror, err.filename)))
     except BaseException as err:   # noqa: BLE001 - everything goes back to the parent
         send.send(("error", (f"{type(err).__name__}: {err}", traceback.format_exc())))
     finally:

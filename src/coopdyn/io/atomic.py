@@ -14,12 +14,28 @@ from pathlib import Path
 from typing import IO, Iterator
 
 
+class WriteError(OSError):
+    """A file could not be written (disk full, no permission, …); ``filename`` is the target."""
+
+
+def temporary_names(path: str | Path) -> str:
+    """The glob pattern of the temporary files :func:`atomic_write` makes for ``path`` (a
+    process killed mid-write leaves one)."""
+    return f".{Path(path).name}.*.tmp"
+
+
 @contextlib.contextmanager
 def atomic_write(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
-    """Open a temporary file for writing; on success it replaces ``path`` atomically."""
+    """Open a temporary file for writing; on success it replaces ``path`` atomically.
+
+    An OSError while writing becomes a :class:`WriteError` naming ``path``.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as err:
+        raise WriteError(err.errno, err.strerror or str(err), str(path)) from err
     try:
         os.fchmod(fd, _new_file_mode())
         with os.fdopen(fd, mode, **kwargs) as f:
@@ -27,9 +43,11 @@ def atomic_write(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
+        if isinstance(err, OSError) and not isinstance(err, WriteError):
+            raise WriteError(err.errno, err.strerror or str(err), str(path)) from err
         raise
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import io
 import json
@@ -138,9 +139,11 @@ class Trajectory:
         """
         columns, header = self._columns(joint_names, arm_names)
         table = np.column_stack(columns)
+        names = io.StringIO()            # quoted where a name holds a comma or a quote
+        csv.writer(names, lineterminator="").writerow(header)
         buffer = io.StringIO()
         fmt = ["%.12g"] + ["%.17g"] * (table.shape[1] - 1)
-        np.savetxt(buffer, table, delimiter=",", header=",".join(header), comments="", fmt=fmt)
+        np.savetxt(buffer, table, delimiter=",", header=names.getvalue(), comments="", fmt=fmt)
         atomic_write_text(path, buffer.getvalue())
 
     def _columns(self, joint_names, arm_names):
