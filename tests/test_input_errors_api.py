@@ -214,3 +214,20 @@ def test_consistent_accelerations_arguments(servicer):
     for demand in (1.0, 1e-9):         # infeasible either way: the test is relative to it
         with pytest.raises(ValueError, match="cannot give the payload this acceleration"):
             cd.consistent_accelerations(case.system, case.state, np.r_[0, 0, 0, demand, 0, 0])
+
+
+def test_empty_trajectories_and_numpy_meta(servicer, tmp_path):
+    """A trajectory with no rows (a run stopped at its first call) still reports and writes;
+    NumPy numbers in ``meta`` are saved as plain JSON."""
+    import dataclasses
+    s, st = servicer
+    tr = cd.simulate(s, st, duration=0.003, dt=1e-3)
+    empty = tr.slice(slice(0, 0))
+    assert empty.closure_error_norm().shape == (0,)
+    empty.to_csv(tmp_path / "empty.csv")
+    assert len((tmp_path / "empty.csv").read_text().splitlines()) == 1     # the header
+    tagged = dataclasses.replace(tr, meta={**tr.meta, "gain": np.float64(2.5), "ids": np.arange(3)})
+    tagged.save(tmp_path / "t.npz")
+    meta = cd.Trajectory.load(tmp_path / "t.npz").meta
+    assert meta["gain"] == 2.5 and meta["ids"] == [0, 1, 2]
+

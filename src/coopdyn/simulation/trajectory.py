@@ -91,7 +91,7 @@ class Trajectory:
 
     def closure_error_norm(self) -> np.ndarray:
         """(T,) largest absolute closure error over arms and components (rad or m)."""
-        return np.abs(self.closure_error).reshape(len(self), -1).max(axis=1, initial=0.0)
+        return np.abs(self.closure_error).max(axis=(1, 2), initial=0.0)
 
     def slice(self, rows) -> "Trajectory":
         """The trajectory restricted to ``rows``: a slice, an index array or a boolean mask (an
@@ -107,7 +107,8 @@ class Trajectory:
     def save(self, path: str | Path) -> None:
         """Write an ``.npz`` file atomically; :meth:`load` reads it back equal."""
         arrays = {name: getattr(self, name) for name in _ARRAYS}
-        info = json.dumps({"status": self.status, "message": self.message, "meta": self.meta})
+        info = json.dumps({"status": self.status, "message": self.message, "meta": self.meta},
+                          default=_plain)
         buffer = io.BytesIO()
         np.savez_compressed(buffer, **arrays, info=np.array(info))
         with atomic_write(path, "wb") as f:
@@ -169,8 +170,8 @@ class Trajectory:
         add(self.momentum, [f"momentum_{c}" for c in ("Lx", "Ly", "Lz", "px", "py", "pz")])
         add(self.kinetic_energy[:, None], ["kinetic_energy"])
         add(self.base_wrench, [f"base_{c}" for c in six_f])
-        add(self.ee_wrenches.reshape(len(self), -1), [f"ee[{a}]_{c}" for a in arms for c in six_f])
-        add(self.internal_wrenches.reshape(len(self), -1),
+        add(self.ee_wrenches.reshape(len(self), 6 * m), [f"ee[{a}]_{c}" for a in arms for c in six_f])
+        add(self.internal_wrenches.reshape(len(self), 6 * m),
             [f"internal[{a}]_{c}" for a in arms for c in six_f])
         add(self.closure_error_norm()[:, None], ["closure_error"])
         return cols, head
@@ -184,3 +185,10 @@ def _names(what: str, names, default: list[str]) -> list[str]:
     if len(names) != len(default):
         raise ValueError(f"to_csv: {what} must have {len(default)} entries, got {len(names)}")
     return [str(x) for x in names]
+
+
+def _plain(value):
+    """NumPy scalars and arrays in ``meta`` as JSON numbers and lists."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    raise TypeError(f"Trajectory.meta holds a {type(value).__name__}, which JSON cannot store")
