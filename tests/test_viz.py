@@ -18,7 +18,7 @@ from coopdyn.viz import animate, render_frame, save_plots
 import coopdyn as cd
 from coopdyn.viz import _geometry as geo
 from coopdyn.viz import animation, plots
-from coopdyn.viz._common import decimate
+from coopdyn.viz._common import decimate, run_status_line
 from tests.viz_helpers import servicer, servicer_fixed_base, small_free_arms, synthetic_trajectory
 
 ALL_PLOTS = {"joints.png", "base.png", "payload_tracking.png", "momentum_closure.png",
@@ -148,6 +148,36 @@ def test_trajectory_of_another_system_is_rejected(run, tmp_path):
         save_plots(small_free_arms(), traj, tmp_path)
 
 
+def test_empty_trajectory_is_rejected_clearly(run, tmp_path):
+    system, traj = run
+    empty = traj.slice(slice(0, 0))
+    for draw in (lambda: save_plots(system, empty, tmp_path),
+                 lambda: animate(system, empty, tmp_path / "run.gif"),
+                 lambda: render_frame(system, empty, 0, tmp_path / "frame.png")):
+        with pytest.raises(ValueError, match="the trajectory has no rows"):
+            draw()
+
+
+@pytest.mark.parametrize("option", [dict(fps=0), dict(fps=-5), dict(fps=float("nan")),
+                                    dict(fps=1000), dict(max_frames=0), dict(max_frames=2.5),
+                                    dict(dpi=0), dict(dpi=-100), dict(view=(30.0,)),
+                                    dict(view=(30.0, float("inf")))])
+def test_animation_options_are_checked_before_rendering(run, tmp_path, monkeypatch, option):
+    system, traj = run
+
+    def no_scene(*args, **kw):
+        raise AssertionError("rendered before checking the options")
+
+    monkeypatch.setattr(animation, "_scene", no_scene)
+    name = next(iter(option))
+    with pytest.raises(ValueError, match=name):
+        animate(system, traj, tmp_path / "run.gif", **option)
+    if name in ("dpi", "view"):
+        with pytest.raises(ValueError, match=name):
+            render_frame(system, traj, 0, tmp_path / "frame.png", **option)
+    assert not list(tmp_path.iterdir())
+
+
 def test_viz_never_imports_pyplot():
     code = "import coopdyn.viz, sys; print('matplotlib.pyplot' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
@@ -249,6 +279,106 @@ def test_animation_legend_clears_the_axes_and_titles(model):
     assert legend_box.y0 >= scene.ax.get_window_extent(renderer).y1
     for heading in scene.headings:
         assert legend_box.x0 > heading.get_window_extent(renderer).x1
+
+
+# -- what fits where -----------------------------------------------------------------------
+LONG_FAULT = ("the integration diverged at t = 0.239 s (free-floating momentum drift 4.07e+08 "
+              "N·s; joint rates up to 323 rad/s or m/s; arm 'left' Jacobian σ_min/σ_max "
+              "1.0e-01): the step is too coarse for this motion, or the controller's gains are "
+              "too high for its period of 0.005 s, so the trajectory ends at the last accurate "
+              "state; the run went on to t = 0.239 s: the closure could not be restored after "
+              "the step from t = 0.239 s")
+
+
+def _inside(box, outer) -> bool:
+    return (box.x0 >= outer.x0 and box.x1 <= outer.x1 and box.y0 >= outer.y0
+            and box.y1 <= outer.y1)
+
+
+def _extent(artist):
+    return artist.get_window_extent()
+
+
+@pytest.mark.parametrize("model", ["dual_arm_servicer", "three_arm_servicer"])
+def test_a_long_fault_message_fits_the_pictures(model):
+    system, traj = synthetic_trajectory(cd.examples.load(model), duration=0.1, dt=0.05)
+    traj = dataclasses.replace(traj, status="diverged", message=LONG_FAULT)
+    status = run_status_line(traj)                                  # one time, said clearly
+    assert status.startswith(f"FAULT 'diverged': the trajectory ends at t = {traj.t[-1]:.3f} s")
+    fig = plots.momentum_closure_figure(system, traj)
+    fig.draw_without_rendering()
+    title = fig._suptitle
+    assert _inside(_extent(title), fig.bbox)
+    assert " ".join(title.get_text().split()) == " ".join(f"{system.name} — momentum and "
+                                                          f"closure {status}".split())
+    for ax in fig.axes:
+        assert _extent(title).y0 >= _extent(ax).y1 - 1.0            # above every panel
+    scene = animation._scene(system, traj, np.array([0]), dpi=100)
+    box = _extent(scene.status)
+    assert _inside(box, scene.fig.bbox)
+    assert box.y0 >= _extent(scene.ax).y1                           # never over the scene
+    assert not box.overlaps(_extent(scene.fig.legends[0]))
+    assert scene.status.get_text().endswith("…")                    # cut, not clipped
+
+
+@pytest.mark.parametrize("base", ["free-flying", "fixed base"])
+def test_momentum_note_clears_the_legend(run, base):
+    system, traj = run
+    if base == "fixed base":
+        system, traj = synthetic_trajectory(servicer_fixed_base(), duration=0.2, dt=0.02)
+    else:
+        wrench = np.zeros_like(traj.base_wrench)
+        wrench[:, 3] = 1.0
+        traj = dataclasses.replace(traj, base_wrench=wrench)
+    fig = plots.momentum_closure_figure(system, traj)
+    fig.draw_without_rendering()
+    for ax in fig.axes[:2]:
+        assert f"(not conserved: {base})" in ax.get_title("left")
+        assert not _extent(ax._left_title).overlaps(_extent(ax.get_legend()))
+
+
+def test_kinetic_energy_names_its_bodies_and_flags_rounding(tmp_path):
+    system, traj = synthetic_trajectory(small_free_arms(), duration=0.4, dt=0.01)
+    level = 0.0203555
+    noise = 1e-17 * np.random.default_rng(1).standard_normal(len(traj))
+    fig = plots.momentum_closure_figure(
+        system, dataclasses.replace(traj, kinetic_energy=level + noise))
+    ax = _panel(fig, "kinetic energy")
+    assert ax.get_ylabel() == "T (J, base + arms)"
+    assert "kinetic energy change: rounding level only" in _texts(ax)
+    low, high = ax.get_ylim()
+    assert low <= 0.0 and high >= 2.0 * level                       # flat, not 1e-17 of noise
+    drift = _panel(fig, "linear momentum drift")                     # free floating at 1e-16
+    assert "rounding level only" in _texts(drift)
+    moving = plots.momentum_closure_figure(*synthetic_trajectory(duration=0.4, dt=0.01))
+    assert "rounding" not in _texts(_panel(moving, "kinetic energy"))
+    assert "payload" in _panel(moving, "kinetic energy").get_ylabel()
+
+
+def test_every_arm_of_three_stays_visible_in_the_forces():
+    system, traj = synthetic_trajectory(cd.examples.load("three_arm_servicer"), duration=0.2,
+                                        dt=0.02)
+    ax = _panel(plots.forces_figure(system, traj), "EE force on the payload")
+    arms = [line for line in ax.lines if line.get_label().startswith("arm")]
+    assert len(arms) == 3
+    styles = {(line.get_linestyle(), line._unscaled_dash_pattern) for line in arms}
+    assert len(styles) == 3, "two arms share a line style"
+    widths = [line.get_linewidth() for line in arms]
+    assert widths == sorted(widths, reverse=True)                   # widest drawn first
+    assert min(widths) >= 0.6 * max(widths)
+
+
+def test_payload_tracking_keeps_the_time_range_without_a_reference(run):
+    system, traj = run
+    reference = traj.payload_reference.copy()
+    reference[:20] = np.nan
+    fig = plots.payload_tracking_figure(
+        system, dataclasses.replace(traj, payload_reference=reference))
+    assert "payload tracking" in fig._suptitle.get_text()
+    for ax in fig.axes:
+        low, high = ax.get_xlim()
+        assert low <= traj.t[0] and high >= traj.t[-1]
+        assert "no reference" in ax.get_legend_handles_labels()[1]
 
 
 # -- helpers --------------------------------------------------------------------------------

@@ -7,6 +7,7 @@ layer never needs a display and never touches a user's pyplot figures.
 
 from __future__ import annotations
 
+import re
 import sys
 from contextlib import contextmanager
 from pathlib import Path
@@ -18,7 +19,9 @@ if "matplotlib.pyplot" not in sys.modules:  # never switch the backend under a r
 
 import numpy as np
 from cycler import cycler
+from matplotlib.backends.backend_agg import RendererAgg
 from matplotlib.figure import Figure
+from matplotlib.font_manager import FontProperties
 
 from coopdyn.io.atomic import atomic_write
 
@@ -36,6 +39,7 @@ REFERENCE_COLOUR = "#333333"
 FAULT_COLOUR = "#c0102a"
 LIMIT_COLOUR = "#555555"
 INTERRUPT_COLOUR = "#e07b00"
+MISSING_COLOUR = "#ebebeb"        # time spans where a plot has no data (e.g. no reference)
 
 FIGSIZE = (16.0, 10.0)      # inches at DPI → 1600 × 1000 px
 DPI = 100
@@ -98,7 +102,8 @@ def finish_figure(fig, axes, system, trajectory, title: str) -> Figure:
     The time label and tick labels go on the lowest panel of each column that has axes: a
     column whose bottom panel is only a notice labels the panel above it instead.
     """
-    status = run_status_line(trajectory)
+    status = wrap_text(run_status_line(trajectory), 0.96 * 72 * fig.get_figwidth(),
+                       size=STYLE["figure.titlesize"], weight=STYLE["figure.titleweight"])
     text = f"{system.name} — {title}" + (f"\n{status}" if status else "")
     fig.suptitle(text, color=_end_colour(trajectory) if status else "black")
     t_end = end_time(trajectory)
@@ -111,6 +116,30 @@ def finish_figure(fig, axes, system, trajectory, title: str) -> Figure:
             shown[-1].set_xlabel(TIME_LABEL)
             shown[-1].xaxis.set_tick_params(which="both", labelbottom=True)
     return fig
+
+
+def wrap_text(text: str, width: float, *, max_lines: int | None = None, **font) -> str:
+    """``text`` broken at spaces into lines at most ``width`` points wide in ``font``
+    (:class:`~matplotlib.font_manager.FontProperties` options); a long word, and an
+    equation such as 't = 0.2', stays whole. Past ``max_lines`` lines the text is cut and
+    ends in '…'."""
+    renderer, prop = RendererAgg(1, 1, 72), FontProperties(**font)
+
+    def fits(line):
+        return renderer.get_text_width_height_descent(line, prop, ismath=False)[0] <= width
+
+    lines: list[str] = []
+    for word in re.split(r"(?<!=) (?!=)", text):
+        if lines and fits(f"{lines[-1]} {word}"):
+            lines[-1] += f" {word}"
+        else:
+            lines.append(word)
+    if max_lines is not None and len(lines) > max_lines:
+        words = lines[max_lines - 1].split(" ")
+        while len(words) > 1 and not fits(" ".join(words) + " …"):
+            words.pop()
+        lines = lines[:max_lines - 1] + [" ".join(words) + " …"]
+    return "\n".join(lines)
 
 
 def save_png(fig: Figure, path: Path) -> Path:
@@ -127,6 +156,13 @@ def notice(ax, text: str) -> None:
     """Blank ``ax`` and write ``text`` in its middle (a panel with nothing to show)."""
     ax.set_axis_off()
     ax.text(0.5, 0.5, text, transform=ax.transAxes, wrap=True, **NOTICE_STYLE)
+
+
+def remark(ax, text: str, y: float = 0.62) -> None:
+    """Write ``text`` centred on ``ax`` at height ``y`` (axes fraction), on a pale box: a
+    note on what the panel shows."""
+    ax.text(0.5, y, text, transform=ax.transAxes, zorder=6,
+            bbox=dict(facecolor="white", alpha=0.8, edgecolor="none"), **NOTICE_STYLE)
 
 
 def not_applicable(system, trajectory, title: str, text: str) -> Figure:
@@ -190,13 +226,13 @@ def end_time(trajectory) -> float | None:
 
 
 def run_status_line(trajectory) -> str:
-    """'' for an ``ok`` run, else one line: status, time and message."""
+    """'' for an ``ok`` run, else one line: status, where the trajectory ends, message."""
     if trajectory.ok:
         return ""
     t_end = end_time(trajectory)
     what = "interrupted" if _interrupted(trajectory) else f"FAULT '{trajectory.status}'"
-    when = f" at t = {t_end:.3f} s" if t_end is not None else ""
-    message = f": {trajectory.message}" if trajectory.message else ""
+    when = f": the trajectory ends at t = {t_end:.3f} s" if t_end is not None else ""
+    message = f" — {trajectory.message}" if trajectory.message else ""
     return f"{what}{when}{message}"
 
 
@@ -275,7 +311,7 @@ def plot_log(ax, t, values, *, labels=None, colours=None, **line_kw):
     positive = v[np.isfinite(v) & (v > 0.0)]
     if positive.size == 0:
         lines = plot_series(ax, t, np.nan_to_num(v), labels=labels, colours=colours, **line_kw)
-        ax.text(0.5, 0.62, "identically zero", transform=ax.transAxes, **NOTICE_STYLE)
+        remark(ax, "identically zero")
         return lines
     low, high = np.percentile(positive, [2.0, 100.0])
     if high < 10.0 * low:

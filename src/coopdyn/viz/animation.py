@@ -16,6 +16,7 @@ never drawn. The GIF is written through matplotlib's :class:`PillowWriter`, atom
 from __future__ import annotations
 
 from itertools import compress
+from numbers import Integral, Real
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +34,7 @@ from coopdyn.viz import _geometry as geo
 from coopdyn.viz._common import (
     ARM_COLOURS, BASE_COLOUR, FAULT_COLOUR, INTERRUPT_COLOUR, PATH_COLOUR, PAYLOAD_COLOUR,
     REFERENCE_COLOUR, check_trajectory, reference_rows, run_mode, run_status_line, style,
+    wrap_text,
 )
 
 __all__ = ["animate", "render_frame"]
@@ -43,6 +45,8 @@ TRACE_POINTS = 600              # samples of the payload path drawn
 LIMIT_POINTS = 40               # sampled states that fix the axis limits over the run
 ZOOM = 1.08                     # 3-D box zoom inside the axes
 FOCAL_LENGTH = 0.4              # perspective strength (1 = mplot3d's default, 90° view)
+MAX_FPS = 100                   # a GIF times its frames in whole 10 ms steps
+STATUS_LINES = 3                # a longer fault message is cut (the summary has it all)
 ON_FACE = 0.1                   # within this fraction of a box's side, a point is on its face
 PAYLOAD_ALPHA = 0.82            # the COM path and far grasp show through the payload
 _EDGE = "#3a3f47"
@@ -167,10 +171,11 @@ class _Scene:
             self.fig.text(0.03, 0.955, system.name, fontsize=14, weight="bold", va="center"),
             self.fig.text(0.03, 0.91, f"{run_mode(system, traj)} · {counts}", fontsize=10.5,
                           color="#555555", va="center")]
-        status = run_status_line(traj)
-        if status:
-            colour = INTERRUPT_COLOUR if traj.status == "interrupted" else FAULT_COLOUR
-            self.fig.text(0.03, 0.80, status, fontsize=10, color=colour, weight="bold")
+        colour = INTERRUPT_COLOUR if traj.status == "interrupted" else FAULT_COLOUR
+        status = wrap_text(run_status_line(traj), 0.94 * 72 * FIGSIZE[0], max_lines=STATUS_LINES,
+                           size=9.5, weight="bold")
+        self.status = self.fig.text(0.03, 0.825, status, fontsize=9.5, color=colour,
+                                    weight="bold", va="top") if status else None
         self.clock = self.fig.text(0.03, 0.85, "", fontsize=12, family="DejaVu Sans Mono",
                                    weight="bold", animated=True)
 
@@ -199,8 +204,10 @@ class _Scene:
             if extent.x0 > right + 8 or ncol == 1:
                 break
             box.remove()
-        # the 3-D axes end below the legend: it never covers a pane or an axis
-        top = (extent.y0 - 6) / self.fig.bbox.height
+        # the 3-D axes end below the legend and the status: they never cover a pane or an axis
+        low = extent.y0 if self.status is None else min(
+            extent.y0, self.status.get_window_extent(renderer).y0)
+        top = (low - 6) / self.fig.bbox.height
         left, bottom, width, height = self.ax.get_position().bounds
         if top < bottom + height:
             self.ax.set_position((left, bottom, width, top - bottom))
@@ -286,11 +293,25 @@ class _Scene:
 
 
 def _scene(system, trajectory, rows, **kw) -> _Scene:
-    check_trajectory(system, trajectory)
     if rows.size == 0:
         raise ValueError("the trajectory has no row with a finite state to draw")
     with style():
         return _Scene(system, trajectory, rows, **kw)
+
+
+def _check_options(dpi, view) -> None:
+    """Raise ValueError unless ``dpi`` is a number > 0 and ``view`` two angles (deg)."""
+    _check_number("dpi", dpi)
+    if np.shape(view) != (2,) or not all(isinstance(a, Real) and np.isfinite(a) for a in view):
+        raise ValueError(f"view must be (elevation, azimuth) in deg, got {view!r}")
+
+
+def _check_number(name: str, value, high: float = np.inf, kind=Real) -> None:
+    """Raise ValueError unless ``value`` is a finite ``kind`` with 0 < value ≤ ``high``."""
+    if not (isinstance(value, kind) and np.isfinite(value) and 0 < value <= high):
+        bound = f"in (0, {high:g}]" if np.isfinite(high) else "> 0"
+        raise ValueError(f"{name} must be a {'whole ' * (kind is Integral)}number {bound}, "
+                         f"got {value!r}")
 
 
 # -- output -------------------------------------------------------------------------------
@@ -345,10 +366,14 @@ def animate(system, trajectory, path: str | Path, *, fps: int = 20, max_frames: 
 
     At most ``max_frames`` frames, evenly spaced in time over the rows with a finite state;
     ``fps`` frames per second; ``FIGSIZE × dpi`` pixels (800 × 600 by default);
-    ``view`` = (elevation, azimuth) in deg.
+    ``view`` = (elevation, azimuth) in deg. ValueError for an empty trajectory or a bad option.
     """
+    check_trajectory(system, trajectory)
+    _check_options(dpi, view)
+    _check_number("fps", fps, MAX_FPS)
+    _check_number("max_frames", max_frames, kind=Integral)
     path = Path(path)
-    rows = sample_rows(trajectory.t, finite_rows(trajectory), max(1, int(max_frames)))
+    rows = sample_rows(trajectory.t, finite_rows(trajectory), int(max_frames))
     scene = _scene(system, trajectory, rows, view=view, dpi=dpi)
     path.parent.mkdir(parents=True, exist_ok=True)
     writer = _GifWriter(scene, fps=fps)
@@ -368,6 +393,8 @@ def render_frame(system, trajectory, index: int, path: str | Path, *, dpi: int =
     A row with a non-finite state (a fault) falls back to the last finite row before it.
     ``FIGSIZE × dpi`` pixels (1200 × 900 by default). Returns the path.
     """
+    check_trajectory(system, trajectory)
+    _check_options(dpi, view)
     T = len(trajectory)
     if not -T <= index < T:
         raise IndexError(f"row {index} out of range for a trajectory of {T} rows")

@@ -27,16 +27,19 @@ from scipy.spatial.transform import Rotation
 
 from coopdyn.model import PRISMATIC
 from coopdyn.viz._common import (
-    ARM_COLOURS, FAULT_COLOUR, JOINT_COLOURS, LIMIT_COLOUR, NORM_BAND_COLOUR, NORM_COLOUR,
-    XYZ_COLOURS, check_trajectory, finish_figure, legend, length_unit, new_figure, not_applicable,
-    notice, plot_log, plot_series, reference_rows, run_mode, save_png, style,
+    ARM_COLOURS, FAULT_COLOUR, JOINT_COLOURS, LIMIT_COLOUR, MISSING_COLOUR, NORM_BAND_COLOUR,
+    NORM_COLOUR, XYZ_COLOURS, check_trajectory, finish_figure, legend, length_unit, new_figure,
+    not_applicable, notice, plot_log, plot_series, reference_rows, remark, run_mode, save_png,
+    style,
 )
 
 __all__ = ["base_figure", "forces_figure", "joints_figure", "momentum_closure_figure",
            "payload_tracking_figure", "save_plots", "torques_figure"]
 
 _XYZ = ("x", "y", "z")
-ROUNDING = 1e-9     # internal wrenches under this fraction of the EE wrenches are rounding
+ARM_DASHES = ("-", (0, (5, 2)), (0, (1, 1.6)), (0, (7, 2, 1, 2)), (0, (3, 2)),
+              (0, (7, 2, 1, 2, 1, 2)))   # per arm: equal arms' curves all stay visible
+ROUNDING = 1e-9     # a quantity under this fraction of its scale (≥ 1) is rounding
 ZOOM_UTILISATION = 25.0   # % of the effort limit: a lower peak zooms the utilisation panel
 _DEG = 180.0 / np.pi
 # quantity → ((factor, unit) for revolute joints, (factor, unit) for prismatic joints)
@@ -100,6 +103,36 @@ def _stats(values, unit: str) -> str:
     if v.size == 0:
         return "no data"
     return f"max {v.max():.3g} {unit}, RMS {np.sqrt(np.mean(v ** 2)):.3g} {unit}"
+
+
+def _peak(values) -> float | None:
+    """Largest finite |value|, None without a finite value."""
+    v = np.abs(np.asarray(values, float))
+    v = v[np.isfinite(v)]
+    return float(v.max()) if v.size else None
+
+
+def _rounding_note(what: str, values, unit: str, scale: float = 1.0, of: str = "") -> str:
+    """'' unless ``values`` peak at most ``ROUNDING`` × ``scale`` (the size of ``of``, at
+    least 1; without ``of``, 1 ``unit``): then floating-point rounding, not a signal, and a
+    note that says so."""
+    peak = _peak(values)
+    if peak is None or peak > ROUNDING * max(1.0, scale):
+        return ""
+    if peak == 0.0:
+        return f"{what}: zero throughout"
+    bound = f"$10^{{{int(round(np.log10(ROUNDING)))}}}$" + (f" × {of}" if of else f" {unit}")
+    return f"{what}: rounding level only\n(max {peak:.1e} {unit}, under {bound})"
+
+
+def _rounding_remark(ax, note: str) -> None:
+    """``note`` (if any) in headroom added above the curves of ``ax``, a third of its height."""
+    if not note:
+        return
+    lo, hi = ax.get_ylim()
+    log = ax.get_yscale() == "log"
+    ax.set_ylim(lo, hi * (hi / lo) ** 0.5 if log else hi + 0.5 * (hi - lo))
+    remark(ax, note, y=0.84)
 
 
 # -- joints -------------------------------------------------------------------------------
@@ -213,7 +246,8 @@ def payload_tracking_figure(system, trajectory) -> Figure:
     if not system.has_payload:
         return not_applicable(system, trajectory, "payload tracking",
                               "no payload: the arms move independently")
-    if not reference_rows(trajectory).any():
+    has_ref = reference_rows(trajectory)
+    if not has_ref.any():
         return _payload_motion_figure(system, trajectory)
     t = trajectory.t
     pose, ref = trajectory.payload_pose, trajectory.payload_reference
@@ -221,6 +255,7 @@ def payload_tracking_figure(system, trajectory) -> Figure:
     e_r = _rotation_vectors(np.einsum("tij,tkj->tik", pose[:, :3, :3], ref[:, :3, :3]))
     with style():
         fig, axes = new_figure(2, 2)
+        _shade_missing(axes, t, ~has_ref, "no reference")
         _xyz_panel(axes[0, 0], t, e_p, symbol="e")
         axes[0, 0].set(title="payload position error",
                        ylabel="e = r − r$_{ref}$ (mm, world, COM)")
@@ -234,6 +269,16 @@ def payload_tracking_figure(system, trajectory) -> Figure:
             ax.set(title=f"{what} error norm", ylabel=f"{symbol} ({unit})")
             legend(ax)
         return finish_figure(fig, axes, system, trajectory, "payload tracking")
+
+
+def _shade_missing(axes, t, missing, label: str) -> None:
+    """Shade, on every panel, the time spans where the curves are missing (rows ``missing``
+    and the gaps to their neighbours), and name them in the legend."""
+    edges = np.flatnonzero(np.diff(np.r_[0, missing.astype(int), 0])).reshape(-1, 2)
+    for ax in np.ravel(axes):
+        for n, (a, b) in enumerate(edges):
+            ax.axvspan(t[max(a - 1, 0)], t[min(b, len(t) - 1)], color=MISSING_COLOUR, lw=0,
+                       zorder=0, label=label if n == 0 else None)
 
 
 def _payload_motion_figure(system, trajectory) -> Figure:
@@ -275,24 +320,39 @@ def momentum_closure_figure(system, trajectory) -> Figure:
     t = trajectory.t
     dP = trajectory.momentum - trajectory.momentum[0]
     note = _momentum_note(system, trajectory)
-    word, suffix = ("change", f" ({note})") if note else ("drift", "")
+    word, second = ("change", f"\n({note})") if note else ("drift", "")
     with style():
         fig, axes = new_figure(2, 2)
         for ax, part, sym, unit, what in (
-                (axes[0, 0], dP[:, 3:], "p", "N·s", "linear momentum"),
-                (axes[0, 1], dP[:, :3], "L", "N·m·s", "angular momentum")):
-            drift = _norm(part)
+                (axes[0, 0], slice(3, 6), "p", "N·s", "linear momentum"),
+                (axes[0, 1], slice(0, 3), "L", "N·m·s", "angular momentum")):
+            drift = _norm(dP[:, part])
             plot_log(ax, t, drift, labels=[f"max {np.nanmax(drift, initial=0.0):.3g} {unit}"],
                      colours=[NORM_COLOUR])
             about = ", about the world origin" if sym == "L" else ""
-            ax.set(title=f"{what} {word}{suffix}",
+            ax.set(title=f"{what} {word}{second}",      # the note below: clear of the legend
                    ylabel=f"{what}\n|{sym}(t) − {sym}(0)| ({unit}{about})")
             legend(ax)
+            scale = _peak(_norm(trajectory.momentum[:, part])) or 0.0
+            rounding = _rounding_note(f"{what} {word}", drift, unit, scale, "the momentum")
+            _rounding_remark(ax, rounding if _peak(drift) else "")  # 0: "identically zero"
         _closure_panel(axes[1, 0], system, trajectory)
-        plot_series(axes[1, 1], t, trajectory.kinetic_energy, colours=[NORM_COLOUR],
-                    labels=["kinetic energy"])
-        axes[1, 1].set(title="kinetic energy", ylabel="T (J, base + arms + payload)")
+        _energy_panel(axes[1, 1], system, trajectory)
         return finish_figure(fig, axes, system, trajectory, "momentum and closure")
+
+
+def _energy_panel(ax, system, trajectory) -> None:
+    """Kinetic energy of the bodies the system has; one that changes only by rounding is
+    drawn flat, on an axis from 0, and says so."""
+    energy = trajectory.kinetic_energy
+    parts = ["base"] * (not system.fixed_base) + ["arms"] + ["payload"] * system.has_payload
+    plot_series(ax, trajectory.t, energy, colours=[NORM_COLOUR], labels=["kinetic energy"])
+    ax.set(title="kinetic energy", ylabel=f"T (J, {' + '.join(parts)})")
+    level = _peak(energy) or 0.0
+    note = _rounding_note("kinetic energy change", energy - energy[0], "J", level, "the energy")
+    if note and level > 0.0:
+        ax.set_ylim(0.0, 2.0 * level)                    # flat: the noise does not show
+    _rounding_remark(ax, note)
 
 
 def _closure_panel(ax, system, trajectory) -> None:
@@ -312,6 +372,7 @@ def _closure_panel(ax, system, trajectory) -> None:
     ax.set(title=f"grasp closure error (max {worst:.2g})",
            ylabel="largest over arms (m or rad)")
     legend(ax)
+    _rounding_remark(ax, _rounding_note("closure error", ce, "m or rad") if _peak(ce) else "")
 
 
 # -- forces -------------------------------------------------------------------------------
@@ -325,30 +386,16 @@ def _squeeze_directions(system, trajectory):
     return u, length > 1e-9
 
 
-def _peak(values) -> float | None:
-    """Largest finite |value|, None without a finite value."""
-    v = np.abs(np.asarray(values, float))
-    v = v[np.isfinite(v)]
-    return float(v.max()) if v.size else None
-
-
 def _internal_note(system, what: str, magnitude, unit: str, scale: float) -> str:
     """Why an internal-wrench panel shows no curve ('' when it should show one).
 
     One arm has no internal wrench at all (one grasp cannot squeeze anything). With several
-    arms, an internal ``what`` whose peak is at most ``ROUNDING`` × ``scale`` (the largest
-    end-effector wrench component, at least 1) is floating-point rounding, not a load.
+    arms, an internal ``what`` at rounding level of ``scale`` (the largest end-effector
+    wrench component) is floating-point rounding, not a load.
     """
     if system.n_arms < 2:
         return f"one arm: no internal {what}"
-    peak = _peak(magnitude)
-    if peak is None or peak > ROUNDING * scale:
-        return ""
-    if peak == 0.0:
-        return f"internal {what}: zero throughout"
-    exponent = int(round(np.log10(ROUNDING)))
-    return (f"internal {what}: rounding level only\n(max {peak:.1e} {unit}, under "
-            f"$10^{{{exponent}}}$ × the end-effector wrench)")
+    return _rounding_note(f"internal {what}", magnitude, unit, scale, "the end-effector wrench")
 
 
 def forces_figure(system, trajectory) -> Figure:
@@ -378,19 +425,20 @@ def forces_figure(system, trajectory) -> Figure:
             (axes[1, 1], _norm(internal[:, :, :3]), "internal moment", "|n$_{int}$| (N·m)",
              _internal_note(system, "moment", _norm(internal[:, :, :3]), "N·m", scale)),
         )
-        widths = np.linspace(2.8, 1.5, system.n_arms) if system.n_arms > 1 else [1.6]
+        widths = np.linspace(2.6, 1.8, system.n_arms) if system.n_arms > 1 else [1.6]
         for ax, values, title, ylabel, note in panels:
             ax.set_title(title)
             if note:
                 notice(ax, note)
                 continue
-            for j, name in enumerate(names):   # thinner on top: equal and opposite arms show
-                plot_series(ax, t, values[:, j], labels=[name],
-                            colours=[ARM_COLOURS[j % len(ARM_COLOURS)]], lw=widths[j])
+            for j, name in enumerate(names):   # dashed and thinner on top: equal arms all show
+                plot_series(ax, t, values[:, j], labels=[name], lw=widths[j],
+                            ls=ARM_DASHES[j % len(ARM_DASHES)],
+                            colours=[ARM_COLOURS[j % len(ARM_COLOURS)]])
             ax.set_ylabel(ylabel)
             legend(ax)
         if axes[1, 0].axison:
-            axes[1, 0].axhline(0.0, color="#777777", lw=0.9)
+            axes[1, 0].axhline(0.0, color="#777777", lw=0.9, zorder=1.8)   # under the curves
         return finish_figure(fig, axes, system, trajectory,
                              "end-effector wrenches [n; f] (world frame)")
 
