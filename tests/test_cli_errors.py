@@ -465,3 +465,22 @@ def test_atomic_write_names_the_file_it_could_not_write(tmp_path):
     with pytest.raises(WriteError) as info:
         atomic_write_text(blocker / "sub" / "out.txt", "data")
     assert info.value.filename == str(blocker / "sub" / "out.txt")
+
+
+def test_summary_json_reproduces_an_inline_urdf_system_from_anywhere(tmp_path):
+    """An inline model's relative URDF paths are made absolute in the saved settings."""
+    model = yaml.safe_load(cd.examples.path("dual_panda_servicer").read_text())
+    (tmp_path / "robots").mkdir()
+    (tmp_path / "robots" / "panda.urdf").write_text((cd.examples.directory() / "panda.urdf").read_text())
+    for arm in model["arms"]:
+        arm["urdf"] = "robots/panda.urdf"
+    doc = {"system": model, "simulation": {"duration": 0.004, "dt": 0.001},
+           "outputs": {"files": ["summary"]}}
+    r = invoke("run", write(tmp_path / "s.yaml", doc), "--out", tmp_path / "out")
+    assert r.exit_code == 0, r.output
+    settings = json.loads((tmp_path / "out" / "summary.json").read_text())["scenario"]["settings"]
+    urdf = settings["system"]["arms"][0]["urdf"]
+    assert urdf == str((tmp_path / "robots" / "panda.urdf").resolve())
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    assert build_scenario(settings, elsewhere / "again.yaml").system.n_joints == 14

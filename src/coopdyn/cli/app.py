@@ -6,8 +6,10 @@ Exit codes:
 - 1: an internal error (a bug: please report it with the ``--debug`` traceback);
 - 2: bad input: a model or scenario file (or an option) that is wrong, one line
   ``file: field: problem``; ``check`` also when the grasps do not close;
-- 3: the run faulted (status ``nan``, ``closure`` or ``singular``): the diagnostic is
-  printed and the results of the part computed are written;
+- 3: the run faulted (status ``nan``, ``closure``, ``singular`` or ``diverged``): the
+  diagnostic is printed and the results of the part computed are written;
+- 4: a result file could not be written (disk full, no permission): the table is printed,
+  then the file is named;
 - 130: interrupted (Ctrl-C): the results computed so far are written.
 """
 
@@ -34,7 +36,7 @@ app = typer.Typer(name="coopdyn", add_completion=False, no_args_is_help=True,
                   help="Co-operating arms on a floating base holding one payload: simulate "
                        "scenarios, check model files.",
                   epilog="Exit codes: 0 ok, 1 internal error, 2 bad input, 3 the run "
-                         "faulted, 130 interrupted.")
+                         "faulted, 4 a result file could not be written, 130 interrupted.")
 
 DebugOption = Annotated[bool, typer.Option("--debug", help="Show the full traceback of an error.")]
 _state: dict = {"debug": False, "written": []}   # written: the files of this run so far

@@ -308,12 +308,15 @@ def _wrench_profile(table: schema.WrenchTable | None) -> cd.WrenchProfile | None
 
 def scenario_settings(s: Scenario) -> dict[str, Any]:
     """The validated scenario as plain data (lists, numbers, strings), defaults filled in,
-    the base mode resolved and a model file's path made absolute: a scenario file that
-    reproduces the run (``summary.json``)."""
+    the base mode resolved and a model file's path (or an inline model's URDF paths) made
+    absolute: a scenario file that reproduces the run from anywhere (``summary.json``)."""
     doc = s.spec.model_dump(mode="json", exclude_none=True,
                             exclude={"name", "title", "description"})
     if isinstance(s.spec.system, str) and Path(s.spec.system).suffix.lower() in MODEL_SUFFIXES:
         doc["system"] = s.system.source
+    elif isinstance(doc["system"], dict):
+        doc["system"] = resolve_paths(doc["system"], Path(s.source).parent, source=s.source,
+                                      prefix="system")
     doc["base"]["mode"] = s.base_mode
     if s.spec.initial.momentum is not None:          # the twist follows from the momentum
         doc["initial"]["base"].pop("twist")
