@@ -153,7 +153,7 @@ def grasp_site_name(arm: int) -> str:
 def mjcf_from_description(description: Description, *, timestep: float = 1e-3,
                           integrator: str = "RK4", solref=STIFF_WELD["solref"],
                           solimp=STIFF_WELD["solimp"], base_pose: np.ndarray | None = None,
-                          weld: str = "site") -> str:
+                          weld: str = "site", fuse_payload: bool = False) -> str:
     """MJCF (XML text) of a coopdyn description; see the module docstring for the mapping.
 
     base_pose : (4, 4), only for a fixed base: where the base sits in the world (default
@@ -164,6 +164,8 @@ def mjcf_from_description(description: Description, *, timestep: float = 1e-3,
         body2=payload relpose=…>`` with ``relpose`` = the payload pose in the last link frame,
         ``tool · grasp⁻¹`` (MuJoCo's relpose is body2's pose in body1's frame; with the default
         zero ``anchor`` the position residual is taken at the payload origin).
+    fuse_payload : the payload a body fixed in arm 0's last link (at ``tool · G_0⁻¹``), as
+        coopdyn models it, with welds for the other arms only: MuJoCo's smallest model.
     """
     lines = [f'<mujoco model="{_xml_name(description.name)}">',
              '  <compiler angle="radian" inertiafromgeom="false" autolimits="false"/>',
@@ -199,25 +201,24 @@ def mjcf_from_description(description: Description, *, timestep: float = 1e-3,
             indent += "  "
         tool = pose_matrix(arm.tool.xyz, arm.tool.rpy)
         lines.append(f'{indent}<site name="{ee_site_name(j)}" {_pose_attrs(tool)}/>')
+        if fuse_payload and j == 0 and description.payload is not None:
+            g0 = next(g for g in description.payload.grasps if g.arm == arm.name)
+            lines += _payload_body(description, tool @ np.linalg.inv(pose_matrix(g0.xyz, g0.rpy)),
+                                   indent, free=False)
         for _ in arm.links:
             indent = indent[:-2]
             lines.append(f"{indent}</body>")
     lines.append("    </body>")
     payload = description.payload
-    if payload is not None:
-        lines.append('    <body name="payload" pos="0 0 0" quat="1 0 0 0">')
-        lines.append('      <freejoint name="payload"/>')
-        lines.append('      ' + _inertial(payload.mass, (0.0, 0.0, 0.0), payload.inertia))
-        for j, arm in enumerate(description.arms):
-            g = next(g for g in payload.grasps if g.arm == arm.name)
-            lines.append(f'      <site name="{grasp_site_name(j)}" '
-                         f'{_pose_attrs(pose_matrix(g.xyz, g.rpy))}/>')
-        lines.append("    </body>")
+    if payload is not None and not fuse_payload:
+        lines += _payload_body(description, np.eye(4), "    ", free=True)
     lines.append("  </worldbody>")
-    if payload is not None:
+    if payload is not None and len(description.arms) > int(fuse_payload):
         lines.append("  <equality>")
         soft = f'solref="{_vec(solref)}" solimp="{_vec(solimp)}"'
         for j, arm in enumerate(description.arms):
+            if fuse_payload and j == 0:
+                continue
             if weld == "site":
                 lines.append(f'    <weld name="a{j}_weld" site1="{ee_site_name(j)}" '
                              f'site2="{grasp_site_name(j)}" {soft}/>')
@@ -234,6 +235,23 @@ def mjcf_from_description(description: Description, *, timestep: float = 1e-3,
         lines.append("  </equality>")
     lines.append("</mujoco>")
     return "\n".join(lines) + "\n"
+
+
+def _payload_body(description: Description, T: np.ndarray, indent: str, *,
+                  free: bool) -> list[str]:
+    """The payload body at ``T`` in its parent (a free body in the world, or fixed in arm 0's
+    last link), frame at its COM, with one grasp site per arm."""
+    payload = description.payload
+    lines = [f'{indent}<body name="payload" {_pose_attrs(T)}>']
+    if free:
+        lines.append(f'{indent}  <freejoint name="payload"/>')
+    lines.append(f'{indent}  ' + _inertial(payload.mass, (0.0, 0.0, 0.0), payload.inertia))
+    for j, arm in enumerate(description.arms):
+        g = next(g for g in payload.grasps if g.arm == arm.name)
+        lines.append(f'{indent}  <site name="{grasp_site_name(j)}" '
+                     f'{_pose_attrs(pose_matrix(g.xyz, g.rpy))}/>')
+    lines.append(f"{indent}</body>")
+    return lines
 
 
 def _xml_name(name: str) -> str:
@@ -282,14 +300,15 @@ class MujocoSystem:
         names = [body_name(j, k) for j, arm in enumerate(desc.arms) for k in range(len(arm.links))]
         joints = [jid(n) for n in names]
         payload = desc.payload is not None
+        free = payload and not kwargs.get("fuse_payload", False)     # a payload free joint
         return cls(
             xml=xml, model=m, description=desc, floating=floating,
             base_qpos=int(m.jnt_qposadr[jid("base")]) if floating else -1,
             base_dof=int(m.jnt_dofadr[jid("base")]) if floating else -1,
             joint_qpos=np.array([m.jnt_qposadr[i] for i in joints], dtype=int),
             joint_dof=np.array([m.jnt_dofadr[i] for i in joints], dtype=int),
-            payload_qpos=int(m.jnt_qposadr[jid("payload")]) if payload else None,
-            payload_dof=int(m.jnt_dofadr[jid("payload")]) if payload else None,
+            payload_qpos=int(m.jnt_qposadr[jid("payload")]) if free else None,
+            payload_dof=int(m.jnt_dofadr[jid("payload")]) if free else None,
             ee_sites=[sid(ee_site_name(j)) for j in range(len(desc.arms))],
             grasp_sites=[sid(grasp_site_name(j)) for j in range(len(desc.arms))] if payload else [],
         )

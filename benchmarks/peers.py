@@ -16,9 +16,11 @@ callables returned here do only the per-call work a user of that library would r
   ``pin.integrate``) and a Python loop over many states (the batch peer).
 - :class:`PinocchioTree`: the tree *without* the payload and constraints, for ``rnea``
   and ``aba``.
-- :class:`MujocoPeer`: the MJCF twin of :mod:`benchmarks.mjcf` (RK4, 1 ms, one weld per
-  grasp): ``mj_forward`` per call and ``mj_step`` for 1 s. MuJoCo's welds are soft, so its
-  closure error is reported alongside.
+- :class:`MujocoPeer`: the MJCF twin of :mod:`benchmarks.mjcf` (RK4, 1 ms): the payload a
+  free body with one weld per grasp (as the target sets it), or fixed in arm 0's last link
+  with one weld per other arm (``fuse_payload``, the smaller model); ``mj_forward`` per call
+  and ``mj_step`` for 1 s. MuJoCo's welds are soft, so its closure error is reported
+  alongside.
 """
 
 from __future__ import annotations
@@ -110,8 +112,10 @@ class MujocoPeer:
     qvel0: np.ndarray = field(init=False)
 
     @classmethod
-    def build(cls, system, state, tau, weld=STIFF_WELD) -> "MujocoPeer":
-        msys = MujocoSystem.build(system, **weld)
+    def build(cls, system, state, tau, weld=STIFF_WELD, *,
+              fuse_payload: bool = False) -> "MujocoPeer":
+        """``fuse_payload``: the payload fixed in arm 0's last link, one weld per other arm."""
+        msys = MujocoSystem.build(system, **weld, fuse_payload=fuse_payload)
         peer = cls(msys=msys, tau=np.asarray(tau, float))
         msys.set_state(state)
         peer.qpos0 = msys.data.qpos.copy()

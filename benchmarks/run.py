@@ -281,6 +281,7 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
     zero = np.zeros(system.n_joints)
     pin_sim = PinocchioConstrained.build(system, state, zero, fuse_payload=True)
     mj_sim = MujocoPeer.build(system, state, zero)
+    mj_fused = MujocoPeer.build(system, state, zero, fuse_payload=True)
     steps = 1000
     traj = None
     try:
@@ -292,12 +293,15 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
         "sim_free": lambda: cd.simulate(system, state, duration=1.0, dt=1e-3, method="rk4",
                                         projection=False),
         "mj": lambda: mj_sim.simulate(1.0),
+        "mj_fused": lambda: mj_fused.simulate(1.0),
         "mj_rec": lambda: mj_sim.simulate_recorded(1.0),
         "rk4": lambda: pin_sim.rk4(1.0, 1e-3)}, s)
     t_sim, t_mj, t_mj_rec, t_rk4 = g["sim"], g["mj"], g["mj_rec"], g["rk4"]
+    t_mj_fused = g["mj_fused"]
     q_pin, _ = pin_sim.rk4(1.0, 1e-3)
     Q_mj, _ = mj_sim.simulate_recorded(1.0)
     mj_closure = mj_sim.closure_error_run(1.0)
+    mj_fused_closure = mj_fused.closure_error_run(1.0)
     mj_soft = MujocoPeer.build(system, state, zero, weld=MUJOCO_DEFAULT_WELD).closure_error_run(1.0)
     pin_closure = pin_closure_error(pin_sim.ref, q_pin)
     nq_b = 7 if pin_sim.ref.floating else 0
@@ -319,7 +323,9 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
                  f"≤ {mj_closure[0]:.1e} m, {mj_closure[1]:.1e} rad; "
                  f"Pinocchio RK4 (exact constraints, no stabilisation; arm 1 against the "
                  f"payload on arm 0, as coopdyn measures it) at 1 s: "
-                 f"{pin_closure[0]:.1e} m, {pin_closure[1]:.1e} rad")
+                 f"{pin_closure[0]:.1e} m, {pin_closure[1]:.1e} rad; MuJoCo with the payload "
+                 f"fixed to arm 0 (one weld, the same stiffness) ≤ {mj_fused_closure[0]:.1e} m, "
+                 f"{mj_fused_closure[1]:.1e} rad")
     notes.append("coopdyn's simulate does more than the peers in the timed run: it projects "
                  "the state onto the closure after every step and records per step the state, "
                  "its derivative, the payload acceleration, the EE and base wrenches, then "
@@ -333,6 +339,10 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
     rows.append(["simulate 1 s, 1 ms, RK4", fmt_time(t_sim),
                  f"MuJoCo mj_step(nstep={steps}), RK4, 2 welds", fmt_time(t_mj), fmt_ratio(r),
                  "≤ 1.0", met(r, 1.0)])
+    r = ratio(t_sim, t_mj_fused)
+    rows.append(["simulate 1 s, 1 ms, RK4", fmt_time(t_sim),
+                 f"MuJoCo mj_step(nstep={steps}), RK4, payload fixed to arm 0, 1 weld",
+                 fmt_time(t_mj_fused), fmt_ratio(r), "≤ 1.0", met(r, 1.0)])
     r = ratio(t_sim, t_rk4)
     rows.append(["simulate 1 s, 1 ms, RK4", fmt_time(t_sim),
                  "Python RK4 loop over Pinocchio constraintDynamics", fmt_time(t_rk4),
@@ -373,6 +383,8 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
         ["Pinocchio aba (tree without payload)", fmt_time(measure(tree.aba, s))],
         ["MuJoCo mj_forward (2 welds)", fmt_time(measure(mj.forward, s))],
         [f"MuJoCo mj_step × {steps} (nstep), RK4, 2 welds", fmt_time(t_mj)],
+        [f"MuJoCo mj_step × {steps} (nstep), RK4, payload fixed to arm 0, 1 weld",
+         fmt_time(t_mj_fused)],
         [f"MuJoCo Python loop of {steps} mj_step, recording qpos/qvel", fmt_time(t_mj_rec)],
         [f"Python RK4 over Pinocchio constraintDynamics, {steps} steps (recording)",
          fmt_time(t_rk4)],
@@ -632,7 +644,9 @@ def main(argv=None) -> int:
          "after `initConstraintDynamics`, every argument bound once (`functools.partial`); "
          "`rnea`, `aba` and `crba` bound the same way; the RK4 peer integrates the "
          "free-flyer configuration with `pin.integrate`. MuJoCo: `benchmarks/mjcf.py`, the "
-         "payload a free body with one site weld per grasp (two welds, as the target is set) "
+         "payload a free body with one site weld per grasp (two welds, as the target is set; "
+         "a second row has the payload fixed in arm 0's last link with one weld, MuJoCo's "
+         "smaller model) "
          f"with solref {STIFF_WELD['solref']} (time constant 2 × timestep, the smallest "
          "MuJoCo accepts without disabling its safety floor; a stiffer weld measured worse) "
          f"and solimp {STIFF_WELD['solimp']} (0.9999 is MuJoCo's largest impedance): the "

@@ -203,14 +203,20 @@ def test_tree_accelerations_match_pinocchio_aba(twin):
 
 
 # -- (c) welds -------------------------------------------------------------------------------
-@pytest.mark.parametrize("weld", ["stiff", "mujoco-default"])
+@pytest.mark.parametrize("weld", ["stiff", "mujoco-default", "stiff-fused"])
 def test_weld_run_keeps_closure_and_follows_pinocchio(twin, weld):
+    """``stiff-fused``: the payload fixed in arm 0's last link and one weld per other arm
+    (the benchmarks' smaller MuJoCo model)."""
     system, state, msys = twin
     if not system.has_payload:
         pytest.skip("no payload")
     base_pose = state.base_pose if system.fixed_base else None
-    kwargs = {} if weld == "stiff" else dict(MUJOCO_DEFAULT_WELD)
+    kwargs = {"mujoco-default": dict(MUJOCO_DEFAULT_WELD), "stiff-fused": dict(fuse_payload=True),
+              "stiff": {}}[weld]
     msys = MujocoSystem.build(system, base_pose=base_pose, **kwargs)
+    if weld == "stiff-fused":
+        assert msys.model.neq == system.n_arms - 1 and msys.payload_qpos is None
+        assert msys.model.nv == (0 if system.fixed_base else 6) + system.n_joints
     tau = _tau(system)
     msys.set_state(state)
     m, d = msys.model, msys.data
@@ -232,7 +238,7 @@ def test_weld_run_keeps_closure_and_follows_pinocchio(twin, weld):
     print(f"\n[{weld} weld] {system.name} ({label} joints, base {base}): closure over "
           f"{duration} s ≤ {pos:.2e} m, {rot:.2e} rad; "
           f"joint positions vs Pinocchio RK4 {q_err:.2e} (joints moved {moved:.2e})")
-    if weld == "stiff":
+    if weld.startswith("stiff"):
         assert pos < 1e-6 and rot < 1e-5
         # An arm with fewer than six joints over-constrains the loop: the grasps lock the
         # joints (Pinocchio's exact solve keeps them still) and MuJoCo's soft welds creep
