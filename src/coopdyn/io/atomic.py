@@ -35,7 +35,7 @@ def atomic_write(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except OSError as err:
-        raise WriteError(err.errno, err.strerror or str(err), str(path)) from err
+        raise _write_error(err, path) from err
     try:
         os.fchmod(fd, _new_file_mode())
         with os.fdopen(fd, mode, **kwargs) as f:
@@ -47,8 +47,13 @@ def atomic_write(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         if isinstance(err, OSError) and not isinstance(err, WriteError):
-            raise WriteError(err.errno, err.strerror or str(err), str(path)) from err
+            raise _write_error(err, path) from err
         raise
+
+
+def _write_error(err: OSError, path: Path) -> WriteError:
+    """``err`` as a :class:`WriteError` that names the file being written."""
+    return WriteError(err.errno, err.strerror or str(err), str(path))
 
 
 def _new_file_mode() -> int:

@@ -23,7 +23,7 @@ from coopdyn.simulation import arguments as _args
 from coopdyn.simulation import divergence as _div
 from coopdyn.simulation import integrators as _int
 from coopdyn.simulation.diagnostics import row_diagnostics
-from coopdyn.simulation.profile import WrenchProfile
+from coopdyn.simulation.profile import WrenchProfile, profile_value
 from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
 from coopdyn.simulation.trajectory import Trajectory
 from coopdyn.state import State, check_count, check_positive, check_state
@@ -358,7 +358,7 @@ def _final_row(system, run, x, t, controller, profile, kp, kd, *, on_schedule: b
     n = m.n_joints
     tau, fb = _command(controller, t, x, n, wfun) if on_schedule else \
         (run.command[:n].copy(), run.command[n:].copy())
-    f0 = _int.wrench_at(wt, wv, wmode, t) + fb
+    f0 = profile_value(wt, wv, wmode, t) + fb
     k1, a_o, f_e, _ = _int.derivative(m.bodies, m.arms, m.system, x, tau, f0, kp, kd)
     k = run.rows
     run.X[k], run.XD[k], run.AO[k], run.FE[k], run.FB[k], run.TAU[k] = x, k1, a_o, f_e, f0, tau

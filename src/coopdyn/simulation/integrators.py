@@ -17,7 +17,7 @@ from coopdyn.algorithms.constrained import (
     STATUS_NONFINITE, STATUS_OK, STATUS_REDUNDANT, forward_layout, forward_state_into,
 )
 from coopdyn.algorithms.kinematics import base_rotation
-from coopdyn.simulation.profile import HOLD, profile_add_into, profile_value
+from coopdyn.simulation.profile import HOLD, profile_add_into
 from coopdyn.spatial.linalg3 import all_finite
 from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
 
@@ -66,12 +66,6 @@ def derivative(bodies, arms, system, x, tau, base_wrench, kp, kd):
         xd[13 + i] = qd[i]
         xd[13 + n + i] = out[6 + i]                          # q̈
     return xd, out[6 + n:12 + n], out[12 + n:12 + n + 6 * m].reshape(m, 6), status
-
-
-@jit
-def wrench_at(times, values, mode, t):
-    """Base wrench (6,) of the tabulated profile at ``t`` (a zero-row table means none)."""
-    return profile_value(times, values, mode, t)
 
 
 @jit
