@@ -105,7 +105,7 @@ class PosePath:
 
     @classmethod
     def hold(cls, pose) -> "PosePath":
-        """A path that stays at ``pose`` (4, 4)."""
+        """A path that stays at ``pose`` (4, 4), world frame, translation in m."""
         return cls(times=[0.0], poses=[pose])
 
     @property
@@ -114,7 +114,8 @@ class PosePath:
         return float(self.times[-1])
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(pose (4, 4), twist (6,) [ω; v], acceleration (6,) [ω̇; a])`` at ``t``, world."""
+        """``(pose (4, 4), twist (6,) [ω; v], acceleration (6,) [ω̇; a])`` at ``t`` (s), world:
+        m; rad/s and m/s; rad/s² and m/s² (``v``, ``a`` of the pose's origin)."""
         t = float(t)
         if t != t:
             raise ValueError("PosePath.sample: t is NaN")

@@ -60,15 +60,16 @@ class PayloadTracking:
         self.kp_null, self.kd_null = second_order(null_bandwidth)
 
     def reference(self, t):
-        """The desired payload pose (4, 4) at ``t``."""
+        """The desired payload pose (4, 4) at ``t`` (s), world frame, translation in m."""
         return self.path.sample(t)[0]
 
     def command(self, t, state) -> np.ndarray:
-        """The commanded payload acceleration ``a*`` (6,) ``[ω̇; a_com]``, world."""
+        """The commanded payload acceleration ``a*`` (6,) ``[ω̇; a_com]``, world, rad/s², m/s²."""
         return self._command(t, state, self._payload_pose(state))
 
     def internal_wrenches(self, state) -> np.ndarray | None:
-        """The squeeze set point (m, 6) rotated into the world frame."""
+        """The squeeze set point (m, 6) ``[n; f]`` per grasp, rotated into the world frame,
+        N·m and N (None without a squeeze)."""
         return self._internal_wrenches(self._payload_pose(state))
 
     def __call__(self, t, state):

@@ -24,7 +24,11 @@ from coopdyn.state import check_positive, check_returned
 
 def damped_pseudo_inverse_apply(J: np.ndarray, v: np.ndarray, damping: float,
                                 threshold: float) -> np.ndarray:
-    """``Jᵀ (J Jᵀ + λ² 1)⁻¹ v`` with ``λ² = damping² (1 − (σ_min/threshold)²)`` below ``threshold``."""
+    """``Jᵀ (J Jᵀ + λ² 1)⁻¹ v`` (c,), ``λ² = damping² (1 − (σ_min/threshold)²)`` below ``threshold``.
+
+    J : (r, c), e.g. J* (6m, n). v : (r,), one entry per row of J, in the frame and units of
+    J's rows (any frame, as given). damping, threshold : units of J's singular values.
+    """
     sigma_min = np.linalg.svd(J, compute_uv=False).min(initial=np.inf)
     lam2 = 0.0 if sigma_min >= threshold else damping ** 2 * (1.0 - (sigma_min / threshold) ** 2)
     return J.T @ np.linalg.solve(J @ J.T + (lam2 + 1e-12) * np.eye(J.shape[0]), v)
@@ -60,6 +64,8 @@ class ResolvedRate:
         self.threshold = check_positive("threshold", threshold, zero=True)
 
     def reference(self, t):
+        """The desired payload pose (4, 4), world frame, m, at ``t`` (s): the :class:`PosePath`'s
+        pose; None for a twist callable or an arm target."""
         if isinstance(self.twist, PosePath) and self.arm is None:
             return self.twist.sample(t)[0]
         return None
@@ -69,14 +75,15 @@ class ResolvedRate:
         return kin.payload_pose if self.arm is None else kin.ee_poses[self.arm]
 
     def desired_twist(self, t, state) -> np.ndarray:
-        """``v*`` (6,), world: the path's twist plus pose feedback, or the given twist."""
+        """``v*`` (6,) ``[ω; v]``, world, rad/s and m/s (``v`` at the payload COM or the EE
+        origin): the path's twist plus pose feedback, or the given twist."""
         if isinstance(self.twist, PosePath):
             T_ref, V_ref, _ = self.twist.sample(t)
             return V_ref + self.gain * pose_error(self._current_pose(state), T_ref)
         return check_returned("twist(t)", self.twist(t), 6, t, " world twist [ω; v] (rad/s, m/s)")
 
     def joint_rates(self, t, state) -> np.ndarray:
-        """``q̇*`` (n,) through the generalized Jacobian, damped least squares."""
+        """``q̇*`` (n,) joint rates, rad/s or m/s: generalized Jacobian, damped least squares."""
         s = self.system
         J = generalized_jacobian(s, state)
         A_b = momentum_matrix(s, state)[0]

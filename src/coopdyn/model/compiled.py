@@ -78,7 +78,14 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Model:
-    """Compiled, immutable arrays of a system; built by :func:`coopdyn.model.compile_model`."""
+    """Compiled, immutable arrays of a system; built by :func:`coopdyn.model.compile_model`.
+
+    bodies : (n,) record array of :data:`BODY_DTYPE`, one per moving body (= joint).
+    arms : (m,) record array of :data:`ARM_DTYPE`, one per arm.
+    system : (1,) record array of :data:`SYSTEM_DTYPE`: base, payload, gravity.
+    home : (n,) home joint positions, rad or m.
+    Frames and units of the record fields: the dtype comments and the module docstring.
+    """
 
     bodies: np.ndarray
     arms: np.ndarray

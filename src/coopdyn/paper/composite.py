@@ -158,7 +158,8 @@ class CompositeMatrices:
 
 
 def ee_wrenches_to_paper(cm: CompositeMatrices, ee_wrenches) -> np.ndarray:
-    """DESIGN's ``ee_wrenches`` (m, 6) world ``[n; f]`` → the paper's ``f_e`` (6m,), EE frames.
+    """DESIGN's ``ee_wrenches`` (m, 6) world ``[n; f]`` → the paper's ``f_e`` (6m,), EE frames;
+    N·m and N.
 
     Both are exerted BY each end-effector ON the payload, about the EE origin.
     """
@@ -166,7 +167,8 @@ def ee_wrenches_to_paper(cm: CompositeMatrices, ee_wrenches) -> np.ndarray:
 
 
 def ee_wrenches_from_paper(cm: CompositeMatrices, f_e) -> np.ndarray:
-    """The paper's ``f_e`` (6m,), EE frames → DESIGN's ``ee_wrenches`` (m, 6), world."""
+    """The paper's ``f_e`` (6m,), EE frames → DESIGN's ``ee_wrenches`` (m, 6), world; ``[n; f]``
+    by each EE on the payload, about the EE origin, N·m and N."""
     return (cm.R_e @ np.asarray(f_e, float)).reshape(cm.m, 6)
 
 

@@ -40,11 +40,13 @@ class ForwardDynamics:
     """Result of :func:`forward_dynamics`.
 
     qdd (n,): joint accelerations, rad/s² or m/s².
-    base_acc (6,): time derivative of the base twist, base frame ``[ω̇; v̇]`` (zero if fixed).
-    payload_acc (6,): ``[ω̇; a_com]``, world (zero without a payload).
+    base_acc (6,): time derivative of the base twist, base frame ``[ω̇; v̇]``, rad/s² and
+        m/s² (zero if fixed).
+    payload_acc (6,): ``[ω̇; a_com]``, world, rad/s² and m/s² (zero without a payload).
     ee_wrenches (m, 6): ``[n; f]`` exerted BY each EE ON the payload, world, about the EE
-        origin (zero without a payload).
-    qdd_open (n,), ee_acc_open (6m,): the open-chain part (f_e = 0), world ``[ω̇; a_e]``.
+        origin, N·m and N (zero without a payload).
+    qdd_open (n,) rad/s² or m/s², ee_acc_open (6m,) world ``[ω̇; a_e]`` rad/s² and m/s²: the
+        open-chain part (f_e = 0).
     mobility (6m, 6m): ``Λ⁻¹`` in world coordinates (m/s² per N, rad/s² per N·m …).
     constraint_rank (int): rank of ``Λ⁻¹ + W M_o⁻¹ Wᵀ`` (< 6m: over-constrained grasps; the
         EE wrenches are then the minimum-norm solution).
@@ -61,7 +63,9 @@ class ForwardDynamics:
 
 
 def ee_accelerations(cm: CompositeMatrices, base_acc, qdd) -> np.ndarray:
-    """Eq. 19's ``v̇_e`` (6m,): world ``[ω̇; a_e]`` per EE for base and joint accelerations.
+    """Eq. 19's ``v̇_e`` (6m,): world ``[ω̇; a_e]`` per EE, rad/s² and m/s², for base and joint
+    accelerations: base_acc (6,) base-twist derivative ``[ω̇; v̇]``, base frame, rad/s² and m/s²
+    (zero for a fixed base); qdd (n,) rad/s² or m/s².
 
     ``R_e Dᵀ V̇ + [0; ω_e × v_e]`` with ``V̇ = X_b V̇_b + Ẋ_b V_b + X Φ q̈ + ζ``.
     """

@@ -25,13 +25,14 @@ class InverseDynamics:
     """Result of :func:`inverse_dynamics`.
 
     tau (n,): joint torques/forces ``T``, N·m or N.
-    base_acc (6,): base-twist derivative, base frame ``[ω̇; v̇]`` (given or solved; zero if fixed).
-    base_wrench (6,): ``f_b`` on the base, base frame at its origin (zero free-floating;
-        the support wrench for a fixed base).
-    payload_acc (6,): ``[ω̇; a_com]``, world, that the EE wrenches produce (Eq. 18); zero
-        without a payload.
+    base_acc (6,): base-twist derivative, base frame ``[ω̇; v̇]``, rad/s² and m/s² (given or
+        solved; zero if fixed).
+    base_wrench (6,): ``f_b`` ``[n; f]`` on the base, base frame at its origin, N·m and N
+        (zero free-floating; the support wrench for a fixed base).
+    payload_acc (6,): ``[ω̇; a_com]``, world, rad/s² and m/s², that the EE wrenches produce
+        (Eq. 18); zero without a payload.
     link_forces (6N,): ``f`` of Eq. 10, the force each link receives through its joint,
-        link frames, ``[n; f]`` about the link origin.
+        link frames, ``[n; f]`` about the link origin, N·m and N.
     """
 
     tau: np.ndarray
@@ -45,9 +46,10 @@ def inverse_dynamics(cm: CompositeMatrices, qdd, ee_wrenches=None,
                      base_acc=None) -> InverseDynamics:
     """Joint torques and the base wrench or acceleration for ``q̈`` and given EE wrenches.
 
-    qdd (n,): joint accelerations. ee_wrenches (m, 6) or None: DESIGN's EE wrenches, by each
-    EE on the payload, world ``[n; f]`` about the EE origin (None: zero).
-    base_acc (6,) or None: base-twist derivative, base frame; None means free-floating.
+    qdd (n,): joint accelerations, rad/s² or m/s². ee_wrenches (m, 6) or None: DESIGN's EE
+    wrenches, by each EE on the payload, world ``[n; f]`` about the EE origin, N·m and N
+    (None: zero). base_acc (6,) or None: base-twist derivative ``[ω̇; v̇]``, base frame,
+    rad/s² and m/s²; None means free-floating.
     Ignored for a fixed base.
     """
     qdd = np.asarray(qdd, float)

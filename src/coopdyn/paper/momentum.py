@@ -80,13 +80,25 @@ class GeneralizedJacobian:
     k_o: np.ndarray
 
     def base_twist(self, A_b, qd, xi=None, P0=None) -> np.ndarray:
-        """Eq. 6 with slip 7: the base twist (6,), base frame, for momentum ``P₀`` (default 0)."""
+        """Eq. 6 with slip 7: the base twist (6,) ``[ω; v]``, base frame, rad/s and m/s.
+
+        A_b (6, 6): :class:`MomentumMatrices`' ``A_b`` (world, about the world origin; kg,
+        kg·m, kg·m²). qd (n,) rad/s or m/s. xi (6N,) or None: the paper's ξ, link frames,
+        rad/s and m/s (None: zero). P0 (6,) or None: total momentum ``[L; p]``, world, about
+        the world origin, N·m·s and N·s (None: zero).
+        """
         Vb = self.J_r @ qd + (0.0 if xi is None else self.k_1 @ xi)
         return Vb if P0 is None else Vb + np.linalg.solve(A_b, P0)
 
 
 def generalized_jacobian(cm: CompositeMatrices, mm: MomentumMatrices | None = None):
-    """Eq. 6–7: ``J_r``, ``k_1``, ``J = J_b J_r + J_q``, ``k_o = J_b k_1 + k``."""
+    """Eq. 6–7: ``J_r``, ``k_1``, ``J = J_b J_r + J_q``, ``k_o = J_b k_1 + k``.
+
+    mm : :func:`momentum_matrices` of ``cm``, or None to compute it. Returns a
+    :class:`GeneralizedJacobian`: J_r (6, n), k_1 (6, 6N) to the base twist, base frame;
+    J (6m, n) = ``J*``, k_o (6m, 6N) to the EE twists, world at each EE origin. Entries:
+    rad/s and m/s per unit rate (rad/s or m/s). ``J_r``, ``k_1`` are zero for a fixed base.
+    """
     if cm.fixed_base:                                # V_b ≡ 0
         return GeneralizedJacobian(J_r=np.zeros((6, cm.n)), k_1=np.zeros((6, 6 * cm.N)),
                                    J=cm.J_q.copy(), k_o=cm.k.copy())

@@ -72,7 +72,8 @@ def _base_wrench(cm: CompositeMatrices, base_wrench) -> np.ndarray:
 
 
 def reduced_dynamics(cm: CompositeMatrices, base_wrench=None) -> ReducedDynamics:
-    """Eq. 12–15 (slips 3 and 4 fixed). base_wrench : (6,) ``f_b``, base frame; None = 0."""
+    """Eq. 12–15 (slips 3 and 4 fixed). base_wrench : (6,) ``f_b`` ``[n; f]``, base frame at
+    the base origin, N·m and N; None = 0 (ignored for a fixed base)."""
     f_b = _base_wrench(cm, base_wrench)
     Phi, X = cm.Phi, cm.X
     H_b, K, KMq_inv, KXbMb_inv_fb = _lemma(cm, f_b)
@@ -87,7 +88,9 @@ def link_forces(cm: CompositeMatrices, qdd, f_e=None, base_wrench=None) -> np.nd
     """Eq. 14 solved for ``f`` (6N,): the force each link receives through its joint.
 
     ``f = Xᵀ K {M_q⁻¹ (D f_e + b) + X Φ q̈ + Ẋ_b V_b + X_b M_b⁻¹ (f_b − b_b) + ζ}``, link
-    frames, ``[n; f]`` about the link origin; ``T = Φᵀ f``. qdd (n,); f_e (6m,) EE frames.
+    frames, ``[n; f]`` about the link origin, N·m and N; ``T = Φᵀ f``. qdd (n,) rad/s² or
+    m/s²; f_e (6m,) EE frames, N·m and N (None = 0); base_wrench (6,) ``f_b``, base frame,
+    N·m and N (None = 0).
     """
     f_b = _base_wrench(cm, base_wrench)
     Df = np.zeros(6 * cm.N) if f_e is None else cm.D @ f_e
@@ -100,7 +103,8 @@ def base_acceleration(cm: CompositeMatrices, qdd, f_e=None, base_wrench=None) ->
     """Eq. 12 solved for ``V̇_b`` (6,), base frame (rad/s², m/s²; zero for a fixed base).
 
     ``H_b V̇_b = f_b − b_b − X_bᵀ (D f_e + b + M_q (X Φ q̈ + Ẋ_b V_b + ζ))``, i.e. Eq. 12 with
-    Eq. 8's ``V̇ = X_b V̇_b + X Φ q̈ + Ẋ_b V_b + ζ``. qdd (n,); f_e (6m,) EE frames (None = 0).
+    Eq. 8's ``V̇ = X_b V̇_b + X Φ q̈ + Ẋ_b V_b + ζ``. qdd (n,) rad/s² or m/s²; f_e (6m,) EE
+    frames, N·m and N (None = 0); base_wrench (6,) ``f_b``, base frame, N·m and N (None = 0).
     """
     if cm.fixed_base:
         return np.zeros(6)
@@ -112,7 +116,9 @@ def base_acceleration(cm: CompositeMatrices, qdd, f_e=None, base_wrench=None) ->
 
 
 def link_accelerations(cm: CompositeMatrices, qdd, f_e=None, base_wrench=None) -> np.ndarray:
-    """Eq. 13 as corrected (slip 3): the link accelerations ``V̇`` (6N,), link frames.
+    """Eq. 13 as corrected (slip 3): the link accelerations ``V̇`` (6N,), link frames, rad/s²
+    and m/s². qdd (n,) rad/s² or m/s²; f_e (6m,) EE frames, N·m and N (None = 0);
+    base_wrench (6,) ``f_b``, base frame, N·m and N (None = 0).
 
     ``V̇ = (E + X_b M_b⁻¹ X_bᵀ M_q)⁻¹ {X Φ q̈ + Ẋ_b V_b − X_b M_b⁻¹ X_bᵀ (D f_e + b)
     + X_b M_b⁻¹ (f_b − b_b) + ζ}``. Literal and slow (it inverts ``M_b``); a fixed base gives

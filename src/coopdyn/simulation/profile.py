@@ -47,7 +47,8 @@ class WrenchProfile:
 
     @classmethod
     def constant(cls, wrench) -> "WrenchProfile":
-        """A wrench (6,) held for all time."""
+        """A base wrench (6,) ``[n; f]``, base frame at the base origin, N·m and N, held for
+        all time."""
         return cls(times=[0.0], values=[np.asarray(wrench, float)])
 
     @property

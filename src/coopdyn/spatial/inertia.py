@@ -70,7 +70,12 @@ def rigid_bias_add_into(m, h, Ibar, v, out):
 
 @jit
 def rigid_inertia_apply(m, h, Ibar, v):
-    """``I v`` (6,): momentum of the inertia ``(m, h, Ī)`` moving with ``v`` (6,)."""
+    """``I v`` (6,): momentum ``[L; p]`` about the frame origin, N·m·s and N·s, of the
+    inertia ``(m, h, Ī)`` moving with ``v`` (6,) ``[ω; v_o]``, rad/s and m/s.
+
+    m kg; h (3,) first moment ``m c``, kg·m; Ibar (3, 3) rotational inertia about the
+    frame origin, kg·m²; all in one frame's coordinates.
+    """
     out = np.empty(6)
     rigid_inertia_apply_into(m, h, Ibar, v, out)
     return out
@@ -120,7 +125,13 @@ def rigid_inertia_to_parent_add(m, h, Ibar, E, r, h_acc, Ibar_acc):
 
 @jit
 def rigid_inertia_to_parent(m, h, Ibar, E, r):
-    """``Xᵀ I X``: the inertia ``(m, h, Ī)`` in B coordinates expressed in A → ``(h_A, Ī_A)``."""
+    """``Xᵀ I X``: the inertia ``(m, h, Ī)`` in B coordinates expressed in A → ``(h_A, Ī_A)``.
+
+    m kg; h (3,) first moment ``m c``, kg·m; Ibar (3, 3) rotational inertia, kg·m²; h and
+    Ī in B coordinates about B's origin.
+    E (3, 3) rotates A coordinates into B, r (3,) B's origin in A coordinates, m.
+    Returns h_A (3,) kg·m and Ī_A (3, 3) kg·m², A coordinates about A's origin (mass unchanged).
+    """
     h_acc = np.zeros(3)
     Ibar_acc = np.zeros((3, 3))
     rigid_inertia_to_parent_add(m, h, Ibar, E, r, h_acc, Ibar_acc)

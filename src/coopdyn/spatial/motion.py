@@ -81,7 +81,10 @@ def cross_force_into(v, f, out):
 
 @jit
 def motion_transform(E, r, m):
-    """``X m`` (6,): motion (6,) from A coordinates to B coordinates."""
+    """``X m`` (6,): motion ``m`` (6,) ``[ω; v]`` from A coordinates to B coordinates.
+
+    E (3, 3) rotates A coordinates into B, r (3,) B's origin in A coordinates, m.
+    """
     out = np.empty(6)
     motion_transform_into(E, r, m, out)
     return out
@@ -89,7 +92,10 @@ def motion_transform(E, r, m):
 
 @jit
 def motion_transform_inverse(E, r, m):
-    """``X⁻¹ m`` (6,): motion (6,) from B coordinates to A coordinates."""
+    """``X⁻¹ m`` (6,): motion ``m`` (6,) ``[ω; v]`` from B coordinates to A coordinates.
+
+    E (3, 3) rotates A coordinates into B, r (3,) B's origin in A coordinates, m.
+    """
     out = np.empty(6)
     motion_transform_inverse_into(E, r, m, out)
     return out
@@ -97,7 +103,10 @@ def motion_transform_inverse(E, r, m):
 
 @jit
 def force_transform_transpose(E, r, f):
-    """``Xᵀ f`` (6,): force (6,) from B coordinates to A coordinates."""
+    """``Xᵀ f`` (6,): force ``f`` (6,) ``[n; f]`` from B coordinates to A coordinates.
+
+    E (3, 3) rotates A coordinates into B, r (3,) B's origin in A coordinates, m.
+    """
     out = np.empty(6)
     force_transform_transpose_into(E, r, f, out)
     return out
@@ -121,7 +130,10 @@ def cross_force(v, f):
 
 @jit
 def xmat(E, r):
-    """The 6×6 motion transform ``X = [[E, 0], [-E r̃, E]]`` from ``(E, r)``."""
+    """The 6×6 motion transform ``X = [[E, 0], [-E r̃, E]]`` (A → B) from ``(E, r)``.
+
+    E (3, 3) rotates A coordinates into B, r (3,) B's origin in A coordinates, m.
+    """
     X = np.zeros((6, 6))
     for i in range(3):
         for j in range(3):
@@ -148,5 +160,6 @@ def crm(v):
 
 @jit
 def crf(v):
-    """6×6 matrix of ``v ×*`` on force vectors, ``crf(v) = −crm(v)ᵀ`` (RBDA eq. 2.32)."""
+    """6×6 matrix of ``v ×*`` on force vectors, ``crf(v) = −crm(v)ᵀ`` (RBDA eq. 2.32); v (6,)
+    a motion vector ``[ω; v]``."""
     return -crm(v).T

@@ -22,7 +22,7 @@ def homogeneous(R, p):
 
 @jit
 def pose_inverse(T):
-    """Inverse of a 4×4 pose."""
+    """Inverse of a 4×4 pose: T of frame B in frame A → the pose of A in B; translation in m."""
     Ti = np.eye(4)
     for i in range(3):
         for j in range(3):
@@ -52,7 +52,9 @@ def pose_error(T, T_target):
 def se3_exp(xi):
     """Exponential of a twist ``[ω; v]`` (6,) in body coordinates → 4×4 pose increment.
 
-    ``exp([ω̃, v; 0, 0])`` with the left Jacobian ``V`` of SO(3) for the translation.
+    xi is a twist times a time step: rad and m. The increment is the new body frame in the
+    old one, translation in m. ``exp([ω̃, v; 0, 0])`` with the left Jacobian ``V`` of SO(3)
+    for the translation.
     """
     w = xi[:3]
     v = xi[3:]
