@@ -429,7 +429,7 @@ def test_a_turn_over_half_a_revolution_is_a_warning(tmp_path):
 def test_a_file_that_cannot_be_written_is_named_after_the_table(tmp_path, monkeypatch):
     import errno
 
-    from coopdyn.io import atomic
+    from coopdyn import _atomic as atomic
 
     def full(fd):
         raise OSError(errno.ENOSPC, "No space left on device")
@@ -459,7 +459,7 @@ def test_temporary_files_a_killed_run_left_are_removed(tmp_path):
 
 
 def test_atomic_write_names_the_file_it_could_not_write(tmp_path):
-    from coopdyn.io.atomic import WriteError, atomic_write_text
+    from coopdyn.io import WriteError, atomic_write_text
     blocker = tmp_path / "a_file"
     blocker.write_text("x")
     with pytest.raises(WriteError) as info:

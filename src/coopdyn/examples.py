@@ -8,7 +8,7 @@
 
 from __future__ import annotations
 
-from coopdyn.io.packaged import PackagedFiles
+from coopdyn._packaged import PackagedFiles
 from coopdyn.model import System, load_system
 
 _FILES = PackagedFiles("coopdyn.model.examples", "example system", "examples")

@@ -96,7 +96,7 @@ def compile_notice(console: Console) -> Iterator[None]:
 @contextmanager
 def guarded(debug: bool) -> Iterator[None]:
     """Turn every error into one line on stderr and an exit code (``--debug``: traceback too)."""
-    from coopdyn.io.atomic import WriteError
+    from coopdyn.io import WriteError
     from coopdyn.model.errors import ModelError
 
     try:
@@ -182,7 +182,7 @@ def run(scenario: Annotated[Optional[str], typer.Argument(
         from coopdyn.cli.run import simulate_scenario, write_results
         from coopdyn.cli.scenario import load_scenario
         from coopdyn.cli.summary import status_line, summarize, system_line, table
-        from coopdyn.io.atomic import WriteError
+        from coopdyn.io import WriteError
 
         s = load_scenario(scenario, duration=duration)
         folder = results_folder(out, s)

@@ -31,7 +31,7 @@ from typing import Callable, Iterator
 import coopdyn as cd
 from coopdyn.cli.scenario import Scenario, scenario_settings
 from coopdyn.cli.summary import Summary, summarize
-from coopdyn.io.atomic import WriteError, atomic_write_text, temporary_names
+from coopdyn.io import WriteError, atomic_write_text, temporary_names
 
 GIF_NAME = "animation.gif"
 DATA_NAMES = {"npz": "trajectory.npz", "csv": "trajectory.csv", "summary": "summary.json"}

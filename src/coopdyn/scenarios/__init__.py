@@ -14,7 +14,7 @@ outputs (docs/scenarios.md). The model files themselves live in
 
 from __future__ import annotations
 
-from coopdyn.io.packaged import PackagedFiles
+from coopdyn._packaged import PackagedFiles
 
 DEFAULT = "servicer_transfer"
 """The scenario ``coopdyn run`` runs without an argument."""

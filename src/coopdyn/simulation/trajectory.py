@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from coopdyn.io.atomic import atomic_write, atomic_write_text
+from coopdyn._atomic import atomic_write, atomic_write_text
 
 _ARRAYS = ("t", "q", "qd", "qdd", "base_position", "base_quaternion", "base_twist", "base_acc",
            "payload_pose", "payload_twist", "momentum", "kinetic_energy", "closure_error", "tau",

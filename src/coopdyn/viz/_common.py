@@ -23,7 +23,7 @@ from matplotlib.backends.backend_agg import RendererAgg
 from matplotlib.figure import Figure
 from matplotlib.font_manager import FontProperties
 
-from coopdyn.io.atomic import atomic_write
+from coopdyn.io import atomic_write
 
 # -- colours: one scheme everywhere ---------------------------------------------------------
 XYZ_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")      # x, y, z components: red, green, blue

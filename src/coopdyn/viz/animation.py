@@ -29,7 +29,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from PIL import Image
 
 import coopdyn as cd
-from coopdyn.io.atomic import atomic_write
+from coopdyn.io import atomic_write
 from coopdyn.viz import _geometry as geo
 from coopdyn.viz._common import (
     ARM_COLOURS, BASE_COLOUR, FAULT_COLOUR, INTERRUPT_COLOUR, PATH_COLOUR, PAYLOAD_COLOUR,
