@@ -197,22 +197,6 @@ def body_velocities_into(bodies, E, r, Vb, qd, xi, v):
                 v[i, k] += xi[i, k]
 
 
-@jit
-def ee_twists_into(arms, Rw, v, ee_V):
-    """End-effector twists (Eq. 3) ``[ω; v_e]`` in world coordinates from body velocities."""
-    for j in range(arms.shape[0]):
-        a = arms[j]
-        vl = v[a.last]
-        p = a.tool_p
-        ux = vl[3] + vl[1] * p[2] - vl[2] * p[1]          # v_o + ω × p_tool
-        uy = vl[4] + vl[2] * p[0] - vl[0] * p[2]
-        uz = vl[5] + vl[0] * p[1] - vl[1] * p[0]
-        R = Rw[a.last]
-        for k in range(3):
-            ee_V[j, k] = R[k, 0] * vl[0] + R[k, 1] * vl[1] + R[k, 2] * vl[2]
-            ee_V[j, 3 + k] = R[k, 0] * ux + R[k, 1] * uy + R[k, 2] * uz
-
-
 @jit_inline
 def base_twist_map_into(Rb, pb, point, out):
     """6×6 map from the base twist (body frame) to the world twist of a point rigidly on the base.

@@ -29,14 +29,6 @@ def congruence3_into(R, A, out):
 
 
 @jit_inline
-def matmul3_transpose_into(A, B, out):
-    """``out = (A B)ᵀ = Bᵀ Aᵀ`` for 3×3 matrices (``out`` must not alias ``A`` or ``B``)."""
-    for i in range(3):
-        for j in range(3):
-            out[j, i] = A[i, 0] * B[0, j] + A[i, 1] * B[1, j] + A[i, 2] * B[2, j]
-
-
-@jit_inline
 def matmul3_abt_into(A, B, out):
     """``out = A Bᵀ`` for 3×3 matrices (``out`` must not alias ``A`` or ``B``)."""
     for i in range(3):
@@ -59,29 +51,12 @@ def matTvec3_into(A, x, out):
 
 
 @jit_inline
-def cross3_add_into(a, b, scale, out):
-    """``out += scale · (a × b)`` for 3-vectors."""
-    out[0] += scale * (a[1] * b[2] - a[2] * b[1])
-    out[1] += scale * (a[2] * b[0] - a[0] * b[2])
-    out[2] += scale * (a[0] * b[1] - a[1] * b[0])
-
-
-@jit_inline
 def zero_fill(a):
     """``a[...] = 0`` for a C-contiguous array, element by element (slice assignment compiles to
     a much slower generic broadcast)."""
     flat = a.reshape(-1)
     for k in range(flat.shape[0]):
         flat[k] = 0.0
-
-
-@jit_inline
-def copy_into(src, dst):
-    """``dst[...] = src`` for C-contiguous arrays of one shape, element by element."""
-    s = src.reshape(-1)
-    d = dst.reshape(-1)
-    for k in range(s.shape[0]):
-        d[k] = s[k]
 
 
 @jit_inline
