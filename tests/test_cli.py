@@ -323,7 +323,8 @@ def test_bad_scenarios_give_one_line_and_exit_2(kind, tmp_path):
 
 
 def test_bad_duration_option(tmp_path):
-    for value, words in (("-1", "positive"), ("0.0005", "whole number of steps")):
+    for value, words in (("-1", "positive"), ("0.0005", "at least one step"),
+                         ("0.0015", "whole number of steps")):
         r = invoke("run", "--duration", value, "--out", tmp_path)
         assert r.exit_code == EXIT_INPUT and "--duration: " in r.stderr and words in r.stderr
 

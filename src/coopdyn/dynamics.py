@@ -48,6 +48,7 @@ class ForwardDynamics(Packed):
 
     __slots__ = ()
     _fields = ("qdd", "base_acc", "payload_acc", "ee_wrenches")
+    _shown = ("regular",)
 
     @property
     def base_acc(self) -> np.ndarray:
@@ -248,8 +249,16 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
 
 class ForwardDynamicsBatch(tuple):
     """Result of :func:`forward_dynamics_batch`: the fields of :class:`ForwardDynamics` with a
-    leading axis of ``N`` states (read-only). qdd (N, n); base_acc (N, 6); payload_acc (N, 6);
-    ee_wrenches (N, m, 6); regular (N,) bool."""
+    leading axis of ``N`` states (read-only).
+
+    qdd : (N, n) joint accelerations, rad/s² or m/s².
+    base_acc : (N, 6) base-twist derivatives ``[ω̇; v̇]``, base frame, rad/s² and m/s²
+        (zeros if fixed).
+    payload_acc : (N, 6) ``[ω̇; a_com]``, world frame, rad/s² and m/s² (zeros without a payload).
+    ee_wrenches : (N, m, 6) ``[n; f]`` by each EE on the payload, world frame, about the EE
+        origin, N·m and N (zeros without a payload).
+    regular : (N,) bool, False where the grasps over-constrain the arms (least-norm wrenches).
+    """
 
     __slots__ = ()
 
@@ -291,8 +300,12 @@ def _batch(name: str, value, rows: int, width: int) -> np.ndarray:
 
 
 def state_vectors(base_position, base_quaternion, base_twist, q, qd) -> np.ndarray:
-    """Pack ``N`` states into the (N, 13 + 2n) vectors the kernels take.
+    """Pack ``N`` states into the (N, 13 + 2n) vectors the kernels take, rows
+    ``[p_b, quat_b, V_b, q, q̇]``.
 
+    base_position (N, 3) base origin, world, m; base_quaternion (N, 4) base → world
+    ``[x, y, z, w]``; base_twist (N, 6) ``[ω; v]``, base frame, rad/s and m/s; q (N, n) rad
+    or m (an (n,) q means N = 1); qd (N, n) rad/s or m/s. A wrong shape raises ValueError.
     Each quaternion must have unit norm to :class:`~coopdyn.State`'s tolerance; it is then
     normalised exactly.
     """

@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError,
 
 from coopdyn.model.errors import ModelError, format_location
 from coopdyn.model.schema import INTERNAL_TAG, merge_missing, model_error, validate_strictly
+from coopdyn.simulation.arguments import step_count
 
 Vec3 = tuple[float, float, float]
 Vec4 = tuple[float, float, float, float]
@@ -229,11 +230,11 @@ class Simulation(_Block):
 
 
 def whole_steps(span: float, dt: float, field: str) -> int:
-    """``span / dt`` when it is a whole number of steps; else :class:`ModelError` on ``field``."""
-    k = round(span / dt)
-    if k < 1 or abs(k * dt - span) > 1e-9 * span:
-        raise ModelError(f"{span:g} s is not a whole number of steps dt = {dt:g} s", field=field)
-    return int(k)
+    """``span / dt`` when it is a whole number ≥ 1 of steps; else :class:`ModelError` on ``field``."""
+    k, problem = step_count(span, dt)
+    if problem is not None:
+        raise ModelError(f"{span:g} s {problem}", field=field)
+    return k
 
 
 class Gif(_Block):

@@ -18,7 +18,6 @@ from scipy.spatial.transform import Rotation
 
 import coopdyn as cd
 from coopdyn.control import radial_squeeze
-from coopdyn.simulation.divergence import total_mass
 
 _DEG = 180.0 / np.pi
 
@@ -104,7 +103,7 @@ def _momentum_note(system, mode: str, traj, drift: np.ndarray) -> str:
         return f"not conserved: {mode}" + (" base" if mode == "fixed" else "")
     if np.any(system.model.gravity != 0.0):
         return "not conserved: gravity"
-    bound = np.sqrt(2.0 * total_mass(system) * np.nanmax(traj.kinetic_energy, initial=0.0))
+    bound = np.sqrt(2.0 * system.total_mass * np.nanmax(traj.kinetic_energy, initial=0.0))
     peak = float(np.nanmax(drift, initial=0.0))
     return "conserved (zero drift)" if peak == 0.0 else \
         f"conserved to {peak / bound:.1g} of √(2MT)" if bound > 0.0 else "conserved"

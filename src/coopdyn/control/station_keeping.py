@@ -6,8 +6,9 @@ import numpy as np
 
 from coopdyn.control._checks import as_array, unit_quaternion
 from coopdyn.control.gains import second_order
+from coopdyn.dynamics import mass_matrix
 from coopdyn.spatial import quat_to_rotation, so3_log
-from coopdyn.state import check_positive, check_state
+from coopdyn.state import State, check_positive, check_state
 
 
 class BaseStationKeeping:
@@ -16,7 +17,8 @@ class BaseStationKeeping:
     In the base frame: ``f = K_p,lin M e_p − K_d,lin M v_b`` and
     ``n = K_p,ang J e_R − K_d,ang J ω_b``, with ``e_p = R_bᵀ (p* − p_b)``,
     ``e_R = log(R_bᵀ R*)``, ``M`` the total mass and ``J`` the system's inertia about the
-    base (diagonal of the base block of the joint-space inertia) so the gains are
+    base (diagonal of the base block of the joint-space inertia, at ``initial_state`` or else
+    the model's home configuration; fixed at construction) so the gains are
     bandwidths (rad/s). Each axis saturates at ``max_force`` (N) and ``max_torque`` (N·m),
     as on/off thruster pairs do. Returns no joint torques.
 
@@ -50,21 +52,19 @@ class BaseStationKeeping:
         self.mass = system.total_mass
         self.max_force = check_positive("max_force", max_force, " (N)")
         self.max_torque = check_positive("max_torque", max_torque, " (N·m)")
-        self._inertia = None
-
-    def _attitude_inertia(self, state):
-        if self._inertia is None:   # the system's rotational inertia about the base, once
-            from coopdyn.dynamics import mass_matrix
-            self._inertia = np.diag(mass_matrix(self.system, state))[:3].copy()
-        return self._inertia
+        at = State.at_rest(system) if initial_state is None else initial_state
+        self.inertia = np.diag(mass_matrix(system, at))[:3].copy()   # kg·m², base axes
+        self.inertia.setflags(write=False)
 
     def __call__(self, t, state):
+        """``(tau, base_wrench)``: tau (n,) zeros, N·m or N; base_wrench (6,) ``[n; f]``, base
+        frame at the base origin, N·m and N. ``t`` (s) is unused."""
         R = state.base_rotation
         e_p = R.T @ (self.p_ref - state.base_position)
         e_R = so3_log(np.ascontiguousarray(R.T @ self.R_ref))
         w, v = state.base_twist[:3], state.base_twist[3:]
         f = self.mass * (self.kp_lin * e_p - self.kd_lin * v)
-        n = self._attitude_inertia(state) * (self.kp_ang * e_R - self.kd_ang * w)
+        n = self.inertia * (self.kp_ang * e_R - self.kd_ang * w)
         wrench = np.concatenate([np.clip(n, -self.max_torque, self.max_torque),
                                  np.clip(f, -self.max_force, self.max_force)])
         return np.zeros(self.system.n_joints), wrench

@@ -38,11 +38,20 @@ def profile_output(wfun, t):
     return check_returned("base_wrench(t)", wfun(t), 6, t, " wrench [n; f] (N·m, N), base frame")
 
 
-def whole_steps(span, dt, name) -> int:
-    """``span / dt`` (s / s) as a whole number ≥ 1, or an error naming ``name``."""
+def step_count(span: float, dt: float) -> tuple[int, str | None]:
+    """``(round(span / dt), problem)``: ``problem`` says what is wrong (None when ``span`` is a
+    whole number ≥ 1 of steps ``dt``), as the end of a sentence about ``span``."""
     k = int(round(span / dt))
     if k < 1:
-        raise ValueError(f"{name} ({span} s) must be at least one step dt ({dt} s)")
+        return k, f"must be at least one step dt ({dt:g} s)"
     if abs(k * dt - span) > 1e-9 * span:
-        raise ValueError(f"{name} ({span} s) must be a whole number of steps dt ({dt} s)")
+        return k, f"must be a whole number of steps dt ({dt:g} s)"
+    return k, None
+
+
+def whole_steps(span, dt, name) -> int:
+    """``span / dt`` (s / s) as a whole number ≥ 1, or a ValueError naming ``name``."""
+    k, problem = step_count(span, dt)
+    if problem is not None:
+        raise ValueError(f"{name} ({span} s) {problem}")
     return k

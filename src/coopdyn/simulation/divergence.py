@@ -23,13 +23,6 @@ DRIFT_FLOOR = 1e-9       # N·s: drift below this is rounding, whatever the scal
 CONDITION_LIMIT = 1e-2   # σ_min/σ_max of an arm's Jacobian reported as near-singular
 
 
-def total_mass(system) -> float:
-    """Base, links and payload, kg."""
-    m = system.model
-    s = m.system[0]
-    return float(s["base_mass"] + m.bodies["mass"].sum() + (s["payload_mass"] if m.has_payload else 0.0))
-
-
 def conserves_momentum(system, base_wrench: np.ndarray) -> bool:
     """True when no external wrench acts: a floating base, zero gravity, and ``base_wrench``
     (rows, 6) applied wrenches all zero."""
@@ -42,7 +35,7 @@ def first_drifting_row(system, momentum: np.ndarray, kinetic_energy: np.ndarray,
     """Index of the first row whose linear momentum (rows, 6 ``[L; p]``, N·s) has left row
     0's by more than ``tolerance`` of the running √(2 M T) (``kinetic_energy`` (rows,) J),
     or None."""
-    scale = np.maximum.accumulate(np.sqrt(2.0 * total_mass(system) * np.maximum(kinetic_energy, 0.0)))
+    scale = np.maximum.accumulate(np.sqrt(2.0 * system.total_mass * np.maximum(kinetic_energy, 0.0)))
     drift = np.linalg.norm(momentum[:, 3:] - momentum[0, 3:], axis=1)
     bad = np.flatnonzero(~(drift <= tolerance * scale + DRIFT_FLOOR))     # NaN counts as bad
     return int(bad[0]) if bad.size else None

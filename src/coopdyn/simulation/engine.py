@@ -39,13 +39,19 @@ def baumgarte_gains(dt: float, omega: float | None = None) -> tuple[float, float
 
 
 def pack_state(state: State) -> np.ndarray:
-    """State vector (13 + 2n,) ``[p_b, quat_b, V_b, q, q̇]`` of :mod:`coopdyn.simulation.integrators`."""
+    """State vector (13 + 2n,) ``[p_b, quat_b, V_b, q, q̇]`` of :mod:`coopdyn.simulation.integrators`.
+
+    p_b (3) base origin, world, m; quat_b (4) base → world ``[x, y, z, w]``; V_b (6) base
+    twist ``[ω; v]``, base frame, rad/s and m/s; q (n) rad or m; q̇ (n) rad/s or m/s.
+    """
     return np.concatenate([state.base_position, state.base_quaternion, state.base_twist,
                            state.q, state.qd])
 
 
 def unpack_state(x: np.ndarray, n: int) -> State:
-    """The :class:`State` of a state vector (its first ``13 + 2n`` entries)."""
+    """The :class:`State` of a state vector ``x`` (13 + 2n,) or longer: its first ``13 + 2n``
+    entries, laid out as :func:`pack_state` (p_b world, m; quat_b base → world; V_b base
+    frame, rad/s and m/s; q rad or m; q̇ rad/s or m/s). n : number of joints."""
     return State.from_vector(x[:13 + 2 * n])
 
 
@@ -81,7 +87,7 @@ class _Run:
         self.error = ""                            # what a user callable raised, with its time
 
 
-def simulate(system, state: State, duration: float, dt: float = 1e-3,
+def simulate(system, state: State, duration: float = 10.0, dt: float = 1e-3,
              controller: Callable | None = None, base_wrench=None, *, method: str = "rk4",
              control_period: float | None = None, projection: bool = True,
              baumgarte: tuple[float, float] | bool | None = None, save_every: int = 1,
@@ -89,7 +95,8 @@ def simulate(system, state: State, duration: float, dt: float = 1e-3,
              failure_tol: float = 1e-6, progress: Callable[[float], None] | None = None) -> Trajectory:
     """Simulate the closed chain for ``duration`` seconds.
 
-    duration, dt : s, finite and > 0; ``duration`` a whole number of steps ``dt``.
+    duration, dt : s, finite and > 0; ``duration`` a whole number of steps ``dt`` (defaults
+        10 s at 1 ms, as in DESIGN.md's contract).
     controller : ``(t, state) -> (tau, base_wrench)`` (a tuple or list of two): ``tau`` (n,)
         joint torques and forces (N·m, N), ``base_wrench`` (6,) ``[n; f]`` on the base, base
         frame (N·m, N), or None. Called every ``control_period`` seconds (default: every step

@@ -1,0 +1,116 @@
+"""The house rules that code review alone would let slip: DESIGN.md's layers, the public
+contract's signatures, result objects that unpack like named tuples, stateless controllers."""
+
+from __future__ import annotations
+
+import ast
+import inspect
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import coopdyn as cd
+from coopdyn.control import BaseStationKeeping
+
+SRC = Path(cd.__file__).parent
+
+# DESIGN.md "Architecture": bottom to top; a module imports only its own layer or lower.
+# The private ``_*`` utilities import nothing of coopdyn's and sit under every layer.
+LAYERS = (
+    ("_jit", "_packed", "_atomic", "_packaged"),
+    ("spatial",),
+    ("model",),
+    ("algorithms",),
+    ("paper",),
+    ("state", "kinematics", "dynamics", "examples"),          # the api
+    ("simulation", "control"),
+    ("io", "viz", "cli", "scenarios", "__init__", "__main__"),
+)
+LEVEL = {name: k for k, names in enumerate(LAYERS) for name in names}
+
+
+def _part(module: str) -> str:
+    """``coopdyn.simulation.engine`` → ``simulation``; the package itself, or a name taken
+    from it (``from coopdyn import simulate``), → ``__init__``."""
+    parts = module.split(".")
+    if len(parts) > 1 and ((SRC / parts[1]).is_dir() or (SRC / f"{parts[1]}.py").is_file()):
+        return parts[1]
+    return "__init__"
+
+
+def _imports(path: Path):
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names = [node.module] if node.module != "coopdyn" else [
+                f"coopdyn.{a.name}" for a in node.names]
+        elif isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        else:
+            continue
+        for name in names:
+            if name.split(".")[0] == "coopdyn":
+                yield node.lineno, name
+
+
+def test_no_module_imports_a_layer_above_its_own():
+    upward = []
+    for path in sorted(SRC.rglob("*.py")):
+        here = path.relative_to(SRC).parts[0].removesuffix(".py")
+        for line, name in _imports(path):
+            if LEVEL[_part(name)] > LEVEL[here]:
+                upward.append(f"{path.relative_to(SRC)}:{line} imports {name}")
+    assert not upward, "\n".join(upward)
+
+
+def test_every_top_level_part_has_a_layer():
+    parts = {p.name.removesuffix(".py") for p in SRC.iterdir()
+             if (p.suffix == ".py" or (p / "__init__.py").exists())}
+    assert parts <= set(LEVEL), sorted(parts - set(LEVEL))
+
+
+def test_simulate_has_the_contract_defaults():
+    # DESIGN.md: cd.simulate(system, state, duration=10.0, dt=1e-3, controller=None)
+    p = inspect.signature(cd.simulate).parameters
+    assert (p["duration"].default, p["dt"].default, p["controller"].default) == (10.0, 1e-3, None)
+
+
+@pytest.fixture(scope="module")
+def servicer():
+    system = cd.examples.load("dual_arm_servicer")
+    return system, cd.close_chain(system, cd.State.at_rest(system))
+
+
+def test_results_unpack_like_named_tuples(servicer):
+    system, state = servicer
+    tau = np.linspace(-1.0, 1.0, system.n_joints)
+    fd = cd.forward_dynamics(system, state, tau)
+    qdd, base_acc, payload_acc, ee_wrenches = fd
+    assert len(fd) == 4 and qdd is not fd.qdd              # fresh views of the same buffer
+    for got, want in zip((qdd, base_acc, payload_acc, ee_wrenches),
+                         (fd.qdd, fd.base_acc, fd.payload_acc, fd.ee_wrenches)):
+        np.testing.assert_array_equal(got, want)
+    assert "regular=True" in repr(fd)
+    inv = cd.inverse_dynamics(system, state, fd.qdd)
+    assert [k for k, _ in zip(inv._fields, inv)] == list(inv._fields) and len(inv) == 6
+    np.testing.assert_array_equal(list(inv)[0], inv.tau)
+    kin = cd.forward_kinematics(system, state)
+    base_pose, link_poses, ee_poses, payload_pose, closure_error = kin
+    np.testing.assert_array_equal(ee_poses, kin.ee_poses)
+
+
+def test_station_keeping_keeps_no_state_between_calls(servicer):
+    # Its attitude inertia is fixed when it is built, not taken from whichever state it meets
+    # first: the same call gives the same wrench whatever was called before.
+    system, state = servicer
+    target = dict(target_position=np.zeros(3), target_quaternion=[0.0, 0.0, 0.0, 1.0])
+    other = state.replace(q=state.q + 0.4, base_twist=np.full(6, 0.05))
+    spun = state.replace(base_twist=np.array([0.1, -0.2, 0.05, 0.0, 0.0, 0.0]))
+    used = BaseStationKeeping(system, **target)
+    used(0.0, other)
+    fresh = BaseStationKeeping(system, **target)
+    np.testing.assert_array_equal(used(0.0, spun)[1], fresh(0.0, spun)[1])
+    home = cd.mass_matrix(system, cd.State.at_rest(system))
+    np.testing.assert_allclose(fresh.inertia, np.diag(home)[:3], rtol=1e-15)
+    at = BaseStationKeeping(system, initial_state=other)
+    np.testing.assert_allclose(at.inertia, np.diag(cd.mass_matrix(system, other))[:3], rtol=1e-15)
