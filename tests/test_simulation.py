@@ -287,7 +287,7 @@ def test_a_diverging_free_floating_run_is_cut_at_its_last_accurate_state():
     assert tr.status == "diverged" and "the integration diverged at t = " in tr.message
     assert "the run went on to" in tr.message and "closure" in tr.message
     assert 0.1 <= tr.t[-1] < 1.0
-    M = cd.simulation.divergence.total_mass(system)
+    M = system.total_mass
     bound = np.sqrt(2.0 * M * np.maximum.accumulate(tr.kinetic_energy))
     drift = np.linalg.norm(tr.momentum[:, 3:] - tr.momentum[0, 3:], axis=1)
     assert np.all(drift <= cd.simulation.divergence.DRIFT_TOLERANCE * bound + 1e-9)
