@@ -114,3 +114,22 @@ def test_station_keeping_keeps_no_state_between_calls(servicer):
     np.testing.assert_allclose(fresh.inertia, np.diag(home)[:3], rtol=1e-15)
     at = BaseStationKeeping(system, initial_state=other)
     np.testing.assert_allclose(at.inertia, np.diag(cd.mass_matrix(system, other))[:3], rtol=1e-15)
+
+
+def test_functions_that_need_a_payload_say_so(servicer):
+    from dataclasses import replace
+    system, _ = servicer
+    bare = cd.System(replace(system.description, payload=None))
+    state = cd.State.at_rest(bare)
+    zeros = np.zeros(bare.n_joints)
+    calls = {
+        "payload_twist": lambda: cd.payload_twist(bare, state),
+        "constraint_jacobian": lambda: cd.constraint_jacobian(bare, state),
+        "grasp_map": lambda: cd.grasp_map(bare, state),
+        "consistent_accelerations": lambda: cd.consistent_accelerations(bare, state, np.zeros(6)),
+        "inverse_dynamics: internal_wrenches": lambda: cd.inverse_dynamics(
+            bare, state, zeros, internal_wrenches=np.zeros((bare.n_arms, 6))),
+    }
+    for what, call in calls.items():
+        with pytest.raises(ValueError, match=f"^{what} needs a payload, and '.*' has none$"):
+            call()

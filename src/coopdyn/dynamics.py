@@ -28,7 +28,9 @@ from coopdyn.algorithms import inverse as _id
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import rnea as _rnea
 from coopdyn.algorithms.payload import grasp_map_into
-from coopdyn.state import UNIT_QUATERNION_TOLERANCE, State, check_state, check_vector
+from coopdyn.state import (
+    UNIT_QUATERNION_TOLERANCE, State, check_state, check_vector, require_payload,
+)
 
 _NONE6 = np.zeros((0, 6))
 
@@ -231,9 +233,8 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
     qdd = check_vector("qdd", qdd, m.n_joints, finite=False, read_only=True)
     solve_base = base_acc is None
     _one_base_argument("inverse_dynamics", base_acc, base_wrench)
-    if internal_wrenches is not None and not m.has_payload:
-        raise ValueError(f"inverse_dynamics: internal_wrenches need a payload, and "
-                         f"{system.name!r} has none")
+    if internal_wrenches is not None:
+        require_payload(system, "inverse_dynamics: internal_wrenches")
     ab = _ZERO6 if solve_base else check_vector("base_acc", base_acc, 6, finite=False,
                                                 read_only=True)
     known = _ZERO6 if base_wrench is None else check_vector(
@@ -377,8 +378,7 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     ``base_acc`` together with ``base_wrench``. A fixed base ignores both.
     """
     check_state(system, state)
-    if not system.has_payload:
-        raise ValueError("consistent_accelerations needs a payload")
+    require_payload(system, "consistent_accelerations")
     _one_base_argument("consistent_accelerations", base_acc, base_wrench)
     m = system.model
     a_o = check_vector("payload_acc", payload_acc, 6, read_only=True)
@@ -470,8 +470,7 @@ def aba(system, state: State, tau, base_wrench=None, ee_wrenches=None) -> tuple[
 
 def _offsets(system, state, what: str):
     check_state(system, state)
-    if not system.has_payload:
-        raise ValueError(f"{what} needs a payload, and {system.name!r} has none")
+    require_payload(system, what)
     m = system.model
     return _obs.grasp_offsets_state(m.bodies, m.arms, state._buffer)
 

@@ -19,7 +19,9 @@ from coopdyn.algorithms import momentum as _mom
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import payload as _pay
 from coopdyn.model.compiled import REVOLUTE
-from coopdyn.state import State, check_count, check_positive, check_state, check_vector
+from coopdyn.state import (
+    State, check_count, check_positive, check_state, check_vector, require_payload,
+)
 
 _NO_XI = np.zeros((0, 6))
 # the hot kernels, called past Numba's per-call typing: every argument is checked or built here
@@ -163,14 +165,9 @@ def ee_jacobians(system, state: State) -> tuple[np.ndarray, np.ndarray]:
     return _EE_JACOBIANS.call(m.bodies, m.arms, state._buffer)
 
 
-def _require_payload(system, what: str) -> None:
-    if not system.has_payload:
-        raise ValueError(f"{what} needs a payload, and {system.name!r} has none")
-
-
 def payload_twist(system, state: State, *, prescribed_motion=None) -> np.ndarray:
     """Payload twist (6,) ``[ω; v_com]``, world frame, rad/s and m/s, from arm 0's end-effector."""
-    _require_payload(system, "payload_twist")
+    require_payload(system, "payload_twist")
     return _momentum_terms(system, state, prescribed_motion)[7:]
 
 
@@ -255,7 +252,7 @@ def constraint_jacobian(system, state: State) -> np.ndarray:
     its origin, world frame ``[ω; v]``, rad/s and m/s per unit rate. Columns: base twist
     (floating base only), then ``q̇``.
     """
-    _require_payload(system, "constraint_jacobian")
+    require_payload(system, "constraint_jacobian")
     f = _frames(system, state)
     m = system.model
     return _closure.constraint_jacobian(m.bodies, m.arms, m.system, f.Rb, f.pb, f.Rw, f.pw, f.ee_p)

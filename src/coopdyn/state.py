@@ -156,6 +156,13 @@ def check_state(system, state: State) -> None:
         raise ValueError("State.base_twist must be zero for a fixed-base system")
 
 
+def require_payload(system, what: str) -> None:
+    """Boundary check: ``system`` has a payload, which ``what`` (a function or an argument,
+    e.g. ``"inverse_dynamics: internal_wrenches"``) needs."""
+    if not system.has_payload:
+        raise ValueError(f"{what} needs a payload, and {system.name!r} has none")
+
+
 _F64 = np.dtype(np.float64)
 
 
