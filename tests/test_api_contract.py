@@ -133,3 +133,19 @@ def test_functions_that_need_a_payload_say_so(servicer):
     for what, call in calls.items():
         with pytest.raises(ValueError, match=f"^{what} needs a payload, and '.*' has none$"):
             call()
+
+
+def test_resolved_rate_calls_a_twist_callable_once_per_call(servicer):
+    from coopdyn.control import ResolvedRate
+    system, state = servicer
+    times = []
+
+    def twist(t):
+        times.append(t)
+        return np.array([0.0, 0.0, 0.01, 0.02, 0.0, 0.0])
+
+    control = ResolvedRate(system, twist)
+    tau, wrench = control(0.5, state)
+    assert times == [0.5] and tau.shape == (system.n_joints,) and wrench is None
+    np.testing.assert_array_equal(control.joint_rates(0.5, state),
+                                  control._rates_for(twist(0.5), state))

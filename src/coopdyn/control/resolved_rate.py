@@ -84,11 +84,14 @@ class ResolvedRate:
 
     def joint_rates(self, t, state) -> np.ndarray:
         """``q̇*`` (n,) joint rates, rad/s or m/s: generalized Jacobian, damped least squares."""
+        return self._rates_for(self.desired_twist(t, state), state)
+
+    def _rates_for(self, v, state) -> np.ndarray:
+        """:meth:`joint_rates` for the desired twist ``v`` (6,) of :meth:`desired_twist`."""
         s = self.system
         J = generalized_jacobian(s, state)
         A_b = momentum_matrix(s, state)[0]
         drift = ee_jacobians(s, state)[0] @ np.linalg.solve(A_b, momentum(s, state))
-        v = self.desired_twist(t, state)
         if self.arm is None:
             kin = forward_kinematics(s, state)
             r = kin.ee_poses[:, :3, 3] - kin.payload_pose[:3, 3]
@@ -99,10 +102,10 @@ class ResolvedRate:
 
     def __call__(self, t, state):
         s = self.system
-        qd_star = self.joint_rates(t, state)
-        qdd_pref = self.velocity_gain * (qd_star - state.qd)
+        v = self.desired_twist(t, state)         # once: a twist callable is called once per step
+        qdd_pref = self.velocity_gain * (self._rates_for(v, state) - state.qd)
         if s.has_payload:
-            a_o = self.velocity_gain * (self.desired_twist(t, state) - payload_twist(s, state))
+            a_o = self.velocity_gain * (v - payload_twist(s, state))
             qdd, _ = consistent_accelerations(s, state, a_o, qdd_preferred=qdd_pref)
         else:
             qdd = qdd_pref
