@@ -149,3 +149,20 @@ def test_resolved_rate_calls_a_twist_callable_once_per_call(servicer):
     assert times == [0.5] and tau.shape == (system.n_joints,) and wrench is None
     np.testing.assert_array_equal(control.joint_rates(0.5, state),
                                   control._rates_for(twist(0.5), state))
+
+
+def test_a_batch_of_one_state_may_be_given_as_plain_vectors(servicer):
+    system, state = servicer
+    tau = np.linspace(-1.0, 1.0, system.n_joints)
+    one = cd.forward_dynamics_batch(system, state.base_position, state.base_quaternion,
+                                    state.base_twist, state.q, state.qd, tau)
+    rows = cd.forward_dynamics_batch(system, *(np.atleast_2d(a) for a in (
+        state.base_position, state.base_quaternion, state.base_twist, state.q, state.qd, tau)))
+    assert len(one) == 1
+    np.testing.assert_array_equal(one.qdd, rows.qdd)
+    np.testing.assert_allclose(one.qdd[0], cd.forward_dynamics(system, state, tau).qdd,
+                               rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match=r"base_position must have shape \(2, 3\)"):
+        cd.forward_dynamics_batch(system, state.base_position, state.base_quaternion,
+                                  state.base_twist, np.stack([state.q] * 2),
+                                  np.stack([state.qd] * 2), np.stack([tau] * 2))

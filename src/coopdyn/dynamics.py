@@ -294,7 +294,10 @@ class ForwardDynamicsBatch(tuple):
 
 
 def _batch(name: str, value, rows: int, width: int) -> np.ndarray:
+    """``value`` as a (rows, width) float64 C array; one row may be given as a (width,) vector."""
     a = np.ascontiguousarray(value, dtype=np.float64)
+    if rows == 1 and a.shape == (width,):
+        a = a.reshape(1, width)
     if a.shape != (rows, width):
         raise ValueError(f"{name} must have shape ({rows}, {width}), got {a.shape}")
     return a
@@ -306,7 +309,8 @@ def state_vectors(base_position, base_quaternion, base_twist, q, qd) -> np.ndarr
 
     base_position (N, 3) base origin, world, m; base_quaternion (N, 4) base → world
     ``[x, y, z, w]``; base_twist (N, 6) ``[ω; v]``, base frame, rad/s and m/s; q (N, n) rad
-    or m (an (n,) q means N = 1); qd (N, n) rad/s or m/s. A wrong shape raises ValueError.
+    or m; qd (N, n) rad/s or m/s. A single state may be given as plain vectors ((3,), (4,),
+    (6,), (n,), (n,)). A wrong shape raises ValueError.
     Each quaternion must have unit norm to :class:`~coopdyn.State`'s tolerance; it is then
     normalised exactly.
     """
