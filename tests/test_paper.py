@@ -244,7 +244,8 @@ def test_generalized_jacobian(case):
     case, cm = case
     gj = paper.generalized_jacobian(cm)
     assert_rel(gj.J, cd.generalized_jacobian(case.system, case.state), what="Eq. 7 J")
-    if cm.fixed_base:
+    if cm.fixed_base:                    # the base cannot move, whatever the momentum
+        assert not gj.base_twist(np.eye(6), cm.qd, P0=np.ones(6)).any()
         return
     mm = paper.momentum_matrices(cm)
     P0 = pinocchio_momentum(case.ref, case.pin_q, case.pin_v)

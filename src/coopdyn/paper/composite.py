@@ -194,28 +194,7 @@ def composite_matrices(system, state, xi=None, xi_dot=None) -> CompositeMatrices
     Rb = np.ascontiguousarray(state.base_rotation)
     pb = np.ascontiguousarray(state.base_position, dtype=float)
     E, r, Rw, pw, ee_R, ee_p = forward_kinematics(bodies, arms, q, Rb, pb)
-
-    # §1: ⁱX_{p(i)}, the transform from the parent frame to link i
-    X_up = [xmat(E[i], r[i]) for i in range(N)]
-
-    # Eq. 2: X_b = [ⁱX_b], base → link i (parents come before children)
-    X_b = np.zeros((6 * N, 6))
-    for i in range(N):
-        p = parent[i]
-        X_b[blk(i)] = X_up[i] if p < 0 else X_up[i] @ X_b[blk(p)]
-
-    # Eq. 1–2 (slip 2): X[i, k] = ⁱₖX, the joint transforms from k down to i chained
-    X = np.zeros((6 * N, 6 * N))
-    ancestors = [[] for _ in range(N)]   # proper ancestors k of each link i
-    for i in range(N):
-        X[blk(i), blk(i)] = _I6
-        T = _I6
-        k = i
-        while parent[k] >= 0:
-            T = T @ X_up[k]              # ⁱ_{p(k)}X = ⁱₖX · ᵏX_{p(k)}
-            k = parent[k]
-            X[blk(i), blk(k)] = T
-            ancestors[i].append(k)
+    X_b, X, ancestors = _chain_transforms(E, r, parent)
 
     # Eq. 1: Φ, block diagonal joint motion subspaces in link coordinates
     Phi = np.zeros((6 * N, N))
@@ -225,42 +204,12 @@ def composite_matrices(system, state, xi=None, xi_dot=None) -> CompositeMatrices
 
     # Eq. 2: link velocities
     V = X_b @ V_b + X @ (Phi @ qd + xi)
-
-    # d/dt ⁱₖX = −(V_i − ⁱₖX V_k)× ⁱₖX: the relative velocity of frame i w.r.t. frame k
-    Xdot = np.zeros_like(X)
-    Xdot_b = np.zeros_like(X_b)
-    for i in range(N):
-        for k in ancestors[i]:           # ⁱᵢX = 1 is constant
-            Xik = X[blk(i), blk(k)]
-            Xdot[blk(i), blk(k)] = -crm(V[blk(i)] - Xik @ V[blk(k)]) @ Xik
-        Xdot_b[blk(i)] = -crm(V[blk(i)] - X_b[blk(i)] @ V_b) @ X_b[blk(i)]
+    Xdot, Xdot_b = _transform_rates(X, X_b, V, V_b, ancestors)
 
     # after Eq. 8: ζ = Ẋ (Φ q̇ + ξ) + X (Φ̇ q̇ + ξ̇), Φ̇ = 0
     zeta = Xdot @ (Phi @ qd + xi) + X @ xi_dot
-
-    # §1 (slip 1): M_q = diag(ⁱM), M_b
-    M_q = np.zeros((6 * N, 6 * N))
-    for i in range(N):
-        M_q[blk(i), blk(i)] = inertia_matrix(bodies[i]["mass"], bodies[i]["h"], bodies[i]["Ibar"])
-    M_b = np.zeros((6, 6)) if fixed else inertia_matrix(s["base_mass"], s["base_h"], s["base_Ibar"])
-
-    # Eq. 9–12: bias forces b = V ×* M V − M [0; g] (gravity in each frame), b_b likewise
-    b = np.zeros(6 * N)
-    for i in range(N):
-        Mi, Vi = M_q[blk(i), blk(i)], V[blk(i)]
-        b[blk(i)] = crf(Vi) @ Mi @ Vi - Mi @ np.concatenate([np.zeros(3), Rw[i].T @ g])
-    b_b = np.zeros(6)
-    if not fixed:
-        b_b = crf(V_b) @ M_b @ V_b - M_b @ np.concatenate([np.zeros(3), Rb.T @ g])
-
-    # Eq. 9–10: D = diag(D_j), D_j = [0 … 0 ᴱX_lastᵀ]ᵀ
-    D = np.zeros((6 * N, 6 * m))
-    R_e = np.zeros((6 * m, 6 * m))
-    for j in range(m):
-        a = arms[j]
-        X_e_last = xmat(np.ascontiguousarray(a["tool_R"].T), a["tool_p"])   # last link → EE
-        D[blk(int(a["last"])), blk(j)] = X_e_last.T
-        R_e[blk(j), blk(j)] = rot6(ee_R[j])
+    M_q, M_b, b, b_b = _inertias_and_bias(bodies, s, V, V_b, Rw, Rb, g)
+    D, R_e = _ee_selection(arms, ee_R, N)
 
     # Eq. 3–4, world coordinates at each EE origin
     J_b = R_e @ D.T @ X_b
@@ -280,6 +229,74 @@ def composite_matrices(system, state, xi=None, xi_dot=None) -> CompositeMatrices
     if s["has_payload"]:
         cm.update(_payload(s, arms, ee_R, ee_p, J_b @ V_b + J_q @ qd + k @ xi, g))
     return CompositeMatrices(**cm)
+
+
+def _chain_transforms(E, r, parent):
+    """Eq. 1–2: ``X_b`` (6N, 6) base → each link, ``X`` (6N, 6N) with ``X[i, k] = ⁱₖX`` (slip 2),
+    and each link's proper ancestors (nearest first)."""
+    N = parent.shape[0]
+    X_up = [xmat(E[i], r[i]) for i in range(N)]      # §1: ⁱX_{p(i)}, parent frame → link i
+    X_b = np.zeros((6 * N, 6))
+    for i in range(N):                               # parents come before children
+        p = parent[i]
+        X_b[blk(i)] = X_up[i] if p < 0 else X_up[i] @ X_b[blk(p)]
+    X = np.zeros((6 * N, 6 * N))
+    ancestors = [[] for _ in range(N)]
+    for i in range(N):
+        X[blk(i), blk(i)] = _I6
+        T = _I6
+        k = i
+        while parent[k] >= 0:
+            T = T @ X_up[k]              # ⁱ_{p(k)}X = ⁱₖX · ᵏX_{p(k)}
+            k = parent[k]
+            X[blk(i), blk(k)] = T
+            ancestors[i].append(k)
+    return X_b, X, ancestors
+
+
+def _transform_rates(X, X_b, V, V_b, ancestors):
+    """``Ẋ`` and ``Ẋ_b``: d/dt ⁱₖX = −(V_i − ⁱₖX V_k)× ⁱₖX, the velocity of frame i relative to k."""
+    Xdot = np.zeros_like(X)
+    Xdot_b = np.zeros_like(X_b)
+    for i, above in enumerate(ancestors):
+        for k in above:                  # ⁱᵢX = 1 is constant
+            Xik = X[blk(i), blk(k)]
+            Xdot[blk(i), blk(k)] = -crm(V[blk(i)] - Xik @ V[blk(k)]) @ Xik
+        Xdot_b[blk(i)] = -crm(V[blk(i)] - X_b[blk(i)] @ V_b) @ X_b[blk(i)]
+    return Xdot, Xdot_b
+
+
+def _inertias_and_bias(bodies, s, V, V_b, Rw, Rb, g):
+    """§1 (slip 1) ``M_q = diag(ⁱM)``, ``M_b``; Eq. 9–12 the bias forces
+    ``b = V ×* M V − M [0; g]`` (gravity in each frame) and ``b_b`` likewise."""
+    N = bodies.shape[0]
+    fixed = bool(s["fixed_base"])
+    M_q = np.zeros((6 * N, 6 * N))
+    b = np.zeros(6 * N)
+    for i in range(N):
+        Mi = inertia_matrix(bodies[i]["mass"], bodies[i]["h"], bodies[i]["Ibar"])
+        M_q[blk(i), blk(i)] = Mi
+        Vi = V[blk(i)]
+        b[blk(i)] = crf(Vi) @ Mi @ Vi - Mi @ np.concatenate([np.zeros(3), Rw[i].T @ g])
+    M_b = np.zeros((6, 6)) if fixed else inertia_matrix(s["base_mass"], s["base_h"], s["base_Ibar"])
+    b_b = np.zeros(6)
+    if not fixed:
+        b_b = crf(V_b) @ M_b @ V_b - M_b @ np.concatenate([np.zeros(3), Rb.T @ g])
+    return M_q, M_b, b, b_b
+
+
+def _ee_selection(arms, ee_R, N):
+    """Eq. 9–10: ``D = diag(D_j)`` (6N, 6m), ``D_j = [0 … 0 ᴱX_lastᵀ]ᵀ``, and ``R_e`` (6m, 6m),
+    each EE frame's rotation to the world."""
+    m = arms.shape[0]
+    D = np.zeros((6 * N, 6 * m))
+    R_e = np.zeros((6 * m, 6 * m))
+    for j in range(m):
+        a = arms[j]
+        X_e_last = xmat(np.ascontiguousarray(a["tool_R"].T), a["tool_p"])   # last link → EE
+        D[blk(int(a["last"])), blk(j)] = X_e_last.T
+        R_e[blk(j), blk(j)] = rot6(ee_R[j])
+    return D, R_e
 
 
 def _payload(s, arms, ee_R, ee_p, v_e, g) -> dict:

@@ -71,13 +71,15 @@ class GeneralizedJacobian:
 
     J_r (6, n), k_1 (6, 6N): ``V_b = A_b⁻¹ P₀ + J_r q̇ + k_1 ξ``, base frame.
     J (6m, n), k_o (6m, 6N): ``v_e = J q̇ + k_o ξ`` at ``P₀ = 0``, world frame at each EE
-    origin (the generalized Jacobian ``J*``). For a fixed base ``J_r = 0``, ``J = J_q``.
+    origin (the generalized Jacobian ``J*``). For a fixed base ``J_r = 0``, ``J = J_q``, and
+    the base twist is zero whatever the momentum.
     """
 
     J_r: np.ndarray
     k_1: np.ndarray
     J: np.ndarray
     k_o: np.ndarray
+    fixed_base: bool = False
 
     def base_twist(self, A_b, qd, xi=None, P0=None) -> np.ndarray:
         """Eq. 6 with slip 7: the base twist (6,) ``[ω; v]``, base frame, rad/s and m/s.
@@ -87,6 +89,8 @@ class GeneralizedJacobian:
         rad/s and m/s (None: zero). P0 (6,) or None: total momentum ``[L; p]``, world, about
         the world origin, N·m·s and N·s (None: zero).
         """
+        if self.fixed_base:
+            return np.zeros(6)
         Vb = self.J_r @ qd + (0.0 if xi is None else self.k_1 @ xi)
         return Vb if P0 is None else Vb + np.linalg.solve(A_b, P0)
 
@@ -101,7 +105,7 @@ def generalized_jacobian(cm: CompositeMatrices, mm: MomentumMatrices | None = No
     """
     if cm.fixed_base:                                # V_b ≡ 0
         return GeneralizedJacobian(J_r=np.zeros((6, cm.n)), k_1=np.zeros((6, 6 * cm.N)),
-                                   J=cm.J_q.copy(), k_o=cm.k.copy())
+                                   J=cm.J_q.copy(), k_o=cm.k.copy(), fixed_base=True)
     mm = momentum_matrices(cm) if mm is None else mm
     J_r = -np.linalg.solve(mm.A_b, mm.A_q)           # Eq. 6
     k_1 = -np.linalg.solve(mm.A_b, mm.A_xi)          # Eq. 6
