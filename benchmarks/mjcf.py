@@ -41,8 +41,10 @@ only approximate. :data:`STIFF_WELD` is the stiffest setting MuJoCo accepts at a
 ``solref`` time constant 0.002 s = 2 × timestep (the ``refsafe`` floor; a smaller one is
 raised to it) and impedance 0.9999 (MuJoCo clamps impedance to ``mjMAXIMP`` = 0.9999). On
 the servicer it keeps the grasps within ~1e-9–1e-7 m and ~1e-8–1e-6 rad over 1 s and the
-joint positions within ~1e-9–1e-6 rad of Pinocchio's exact constrained RK4 (zero torque to
-random 5 N·m torques); its *instantaneous*
+joint positions within ~1e-9 (zero torque) to ~4e-6 rad (random 5 N·m torques) of Pinocchio's
+constrained RK4 (``tests/reference/pinocchio_closed.py``: classical 4th-order RK4 over
+``constraintDynamics`` in embedded coordinates, exact constraints, no stabilisation, at the
+same 1 ms step); its *instantaneous*
 accelerations still differ from the exact ones by ~1 % (the regularisation), which the
 stabilisation then absorbs as a tiny closure error. :data:`MUJOCO_DEFAULT_WELD` (MuJoCo's
 default) is much softer: ~1e-4 m and ~1e-2 rad of grasp slip within 0.2 s.

@@ -12,8 +12,10 @@ callables returned here do only the per-call work a user of that library would r
   argument bound once (``PinocchioConstrained.bound``), after one
   ``initConstraintDynamics``. ``prox`` is ``ProximalSettings()``'s default: ``mu = 0``,
   one iteration — a single exact solve of the KKT system, no proximal iterations.
-  Also a Python RK4 loop over it (free-flyer configurations integrated with
-  ``pin.integrate``) and a Python loop over many states (the batch peer).
+  Also a Python RK4 loop over it (classical 4th order in embedded coordinates: free-flyer
+  positions and quaternions integrated as vectors, quaternions renormalised after each step,
+  as coopdyn's own integrator does; four ``constraintDynamics`` calls per step) and a Python
+  loop over many states (the batch peer).
 - :class:`PinocchioTree`: the tree *without* the payload and constraints, for ``rnea``
   and ``aba``.
 - :class:`MujocoPeer`: the MJCF twin of :mod:`benchmarks.mjcf` (RK4, 1 ms): the payload a

@@ -46,19 +46,41 @@ def test_momentum_rate_equals_external_wrench(seed, joints, gravity):
 
 @pytest.mark.parametrize("seed,joints", [(5, [7, 7]), (6, [6, 7, 5])])
 def test_heavy_base_approaches_fixed_base(seed, joints):
+    """A free-floating base ``r`` times heavier than what it carries moves by O(1/r), and so do
+    the arms' accelerations, grasp wrenches and torques: the error against the fixed base times
+    ``r`` is the same at r = 1e6 and 1e9 (first order in 1/r; measured ≤ 0.61 on both systems,
+    and equal at the two ratios to 5e-5: the second-order term and rounding). Held still (free-flying, zero base acceleration,
+    zero gravity), the heavy base needs exactly the fixed mount's reaction, whatever its mass."""
     rng = np.random.default_rng(seed)
     desc = random_description(rng, joints, base="fixed", prismatic=0.2)
     case = make_case(rng, desc)
     desc = case.system.description            # with the grasps that close at case.state
     arm_mass = sum(l.mass for a in desc.arms for l in a.links) + desc.payload.mass
-    heavy = replace(desc, base=Base(mass=1e6 * arm_mass, inertia=Inertia(1e6 * arm_mass, 1e6 * arm_mass,
-                                                                         1e6 * arm_mass)))
     tau = rng.normal(size=case.system.n_joints) * 5.0
     fixed = cd.forward_dynamics(case.system, case.state, tau)
-    floating = cd.forward_dynamics(cd.System(heavy), case.state, tau)
-    assert_rel(floating.qdd, fixed.qdd, rtol=1e-5, what="qdd")
-    assert_rel(floating.ee_wrenches, fixed.ee_wrenches, rtol=1e-5, what="ee wrenches")
-    assert_rel(floating.payload_acc, fixed.payload_acc, rtol=1e-5, what="payload acc")
+    mount = cd.inverse_dynamics(case.system, case.state, fixed.qdd,
+                                internal_wrenches=fixed.ee_wrenches)
+    assert_rel(mount.tau, tau, what="ID ∘ FD on the fixed base")
+
+    def rel(a, b):
+        return np.abs(np.asarray(a) - b).max() / np.abs(b).max()
+
+    scaled = {}
+    for ratio in (1e6, 1e9):
+        M = ratio * arm_mass
+        heavy = cd.System(replace(desc, base=Base(mass=M, inertia=Inertia(M, M, M))))
+        floating = cd.forward_dynamics(heavy, case.state, tau)
+        inv = cd.inverse_dynamics(heavy, case.state, fixed.qdd, internal_wrenches=fixed.ee_wrenches)
+        scaled[ratio] = ratio * np.array([rel(floating.qdd, fixed.qdd),
+                                          rel(floating.ee_wrenches, fixed.ee_wrenches),
+                                          rel(floating.payload_acc, fixed.payload_acc),
+                                          rel(inv.tau, tau)])
+        assert np.all(scaled[ratio] <= 5.0), (ratio, scaled[ratio])   # qdd, f_e, a_o, ID τ
+        held = cd.inverse_dynamics(heavy, case.state, fixed.qdd, base_acc=np.zeros(6),
+                                   internal_wrenches=fixed.ee_wrenches)
+        assert_rel(held.tau, tau, what="held base: tau")
+        assert_rel(held.base_wrench, mount.base_wrench, what="held base: the mount's reaction")
+    assert_rel(scaled[1e9], scaled[1e6], rtol=1e-3, what="error × ratio, the same at both ratios")
 
 
 @pytest.mark.parametrize("seed", [11, 12])
@@ -93,10 +115,10 @@ def test_consistent_accelerations_realise_the_payload_motion(base, mode):
     assert_rel(inv.closure_residual, np.zeros_like(inv.closure_residual), scale=np.abs(qdd).max(),
                what="closure residual")
     fwd = cd.forward_dynamics(s, st, inv.tau, base_wrench=inv.base_wrench)
-    assert_rel(fwd.payload_acc, a_o, rtol=1e-8, what="payload acc from FD")
-    assert_rel(fwd.qdd, qdd, rtol=1e-8, what="qdd")
+    assert_rel(fwd.payload_acc, a_o, what="payload acc from FD")
+    assert_rel(fwd.qdd, qdd, what="qdd")
     if not s.fixed_base:
-        assert_rel(fwd.base_acc, ab, rtol=1e-8, what="base acc")
+        assert_rel(fwd.base_acc, ab, what="base acc")
 
 
 def test_known_thrust_free_flying_helpers():
@@ -109,9 +131,9 @@ def test_known_thrust_free_flying_helpers():
     qdd, ab = cd.consistent_accelerations(s, st, a_o, base_wrench=fb)
     inv = cd.inverse_dynamics(s, st, qdd, base_wrench=fb)
     assert_rel(inv.base_acc, ab, what="base acc")
-    assert_rel(inv.base_wrench, fb, rtol=1e-8, what="the known wrench is what the base gets")
+    assert_rel(inv.base_wrench, fb, what="the known wrench is what the base gets")
     fwd = cd.forward_dynamics(s, st, inv.tau, base_wrench=fb)
-    assert_rel(fwd.payload_acc, a_o, rtol=1e-8, what="payload acc")
+    assert_rel(fwd.payload_acc, a_o, what="payload acc")
 
 
 def test_consistent_accelerations_reports_unreachable_motion():
@@ -171,7 +193,7 @@ def test_load_distribution_is_least_norm_and_exact():
     assert_rel(W.T @ f.ravel(), f_o, what="Wᵀ f = f_o")
     # a pure force on a symmetric two-arm grasp is shared equally
     f = cd.load_distribution(system, state, np.array([0, 0, 0, 0, 0, -100.0]))
-    assert_rel(f[:, 5], [-50.0, -50.0], rtol=1e-6, what="equal share")
+    assert_rel(f[:, 5], [-50.0, -50.0], what="equal share")
     squeeze = np.zeros((2, 6))                # the grippers push the module's sides in ±y
     squeeze[0, 4], squeeze[1, 4] = -40.0, 40.0
     g = cd.load_distribution(system, state, f_o, internal_wrenches=squeeze)

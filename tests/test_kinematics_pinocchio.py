@@ -1,12 +1,14 @@
-"""Kinematics, Jacobians, momentum and the generalized Jacobian against Pinocchio (Eq. 1–7)."""
+"""Kinematics, Jacobians, momentum and the generalized Jacobian against Pinocchio (Eq. 1–7);
+the grasp map, closure and its Jacobian, prescribed motion ξ, and velocity projection."""
 
 import numpy as np
 import pytest
 
 import coopdyn as cd
 from tests.pinocchio_checks import (
-    check_generalized_jacobian, check_momentum, check_poses, check_velocities, pin_forward,
-    pin_momentum,
+    check_closure_error, check_constraint_jacobian, check_generalized_jacobian,
+    check_grasp_map, check_kinetic_projection, check_momentum, check_momentum_matrix,
+    check_poses, check_prescribed_motion, check_velocities, pin_forward, pin_momentum,
 )
 from tests.systems import CONFIGS, assert_rel, make_case, random_description
 
@@ -63,3 +65,27 @@ def test_base_twist_from_nonzero_momentum(case):
     P0 = pin_momentum(case)
     Vb = cd.base_twist_from_momentum(case.system, case.state, P0)
     assert_rel(Vb, case.state.base_twist, what="base twist from P₀")
+
+
+def test_momentum_matrix_and_generalized_jacobian_matrix(case):
+    check_momentum_matrix(case)
+
+
+def test_grasp_map(case):
+    check_grasp_map(case, np.random.default_rng(8))
+
+
+def test_constraint_jacobian(case):
+    check_constraint_jacobian(case)
+
+
+def test_closure_error_of_an_open_state(case):
+    check_closure_error(case, np.random.default_rng(9))
+
+
+def test_prescribed_motion(case):
+    check_prescribed_motion(case, np.random.default_rng(10))
+
+
+def test_kinetic_velocity_projection_is_the_kinetic_optimum(case):
+    check_kinetic_projection(case, np.random.default_rng(11))

@@ -51,6 +51,17 @@ def test_rk4_converges_at_fourth_order_and_energy_with_it():
 
 
 def test_agrees_with_an_independent_pinocchio_integration():
+    """The same RK4 on the same embedded coordinates (quaternion as a vector, renormalised
+    per step) over Pinocchio's constraintDynamics, 1000 steps of 1 ms.
+
+    The two differ only where the models do: coopdyn projects the state back onto the closure
+    after every step and carries the payload on arm 0, while Pinocchio's payload is a free
+    body whose grasps hold at the acceleration level only, so its per-step truncation error
+    (~h⁵) drifts off the closure and meets slightly different dynamics there. That leaves
+    about the size of the accumulated truncation error plus rounding: measured 5e-13 (q),
+    5e-12 (q̇, |q̇| ≈ 12), 2e-14 m, 1e-13 rad, 7e-13 (base twist), hence 1e-10. The former
+    Lie-group scheme (second order on SE(3)) missed by 1e-8.
+    """
     rng = np.random.default_rng(3)
     case = make_case(rng, random_description(rng, [6, 7], gravity=True), speed=0.5)
     tau = rng.normal(size=case.system.n_joints)
@@ -60,12 +71,12 @@ def test_agrees_with_an_independent_pinocchio_integration():
                      controller=lambda t, s: (tau, None))
     ref = peer.ref
     base_twist, qd, _ = ref.split_velocity(v)
-    assert_rel(tr.q[-1], q[7:7 + ref.n_joints], rtol=1e-6, scale=1.0, what="q")
-    assert_rel(tr.qd[-1], qd, rtol=1e-6, scale=1.0, what="qd")
-    assert_rel(tr.base_position[-1], q[:3], rtol=1e-6, scale=1.0, what="base position")
+    assert_rel(tr.q[-1], q[7:7 + ref.n_joints], rtol=1e-10, scale=1.0, what="q")
+    assert_rel(tr.qd[-1], qd, rtol=1e-10, scale=1.0, what="qd")
+    assert_rel(tr.base_position[-1], q[:3], rtol=1e-10, scale=1.0, what="base position")
     R = quat_to_rotation(q[3:7]) @ quat_to_rotation(tr.base_quaternion[-1]).T
-    assert np.linalg.norm(so3_log(R)) < 1e-6
-    assert_rel(tr.base_twist[-1], base_twist, rtol=1e-6, scale=1.0, what="base twist")
+    assert np.linalg.norm(so3_log(R)) < 1e-10
+    assert_rel(tr.base_twist[-1], base_twist, rtol=1e-10, scale=1.0, what="base twist")
 
 
 def _world_wrench(traj):
@@ -358,7 +369,8 @@ def test_pose_path_minimum_jerk_on_so3():
     path = PosePath.from_waypoints([(0.0, [0, 0, 0], [0, 0, 0]), (2.0, [1, 2, 3], [0.3, -0.2, 1.0]),
                                     (3.0, [0, 1, 0], [0, 0, 0])])
     T, V, A = path.sample(2.0)
-    assert_rel(T, path.poses[1]) and assert_rel(V, np.zeros(6), scale=1.0)
+    assert_rel(T, path.poses[1], what="pose at a waypoint")
+    assert_rel(V, np.zeros(6), scale=1.0, what="at rest at a waypoint")
     h = 1e-6
     for t in (0.3, 1.1, 2.5):
         Tm, Tp = path.sample(t - h)[0], path.sample(t + h)[0]

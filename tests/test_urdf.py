@@ -12,7 +12,9 @@ from coopdyn.model.description import UrdfArm
 from coopdyn.model.chain import rotation_onto_z
 from coopdyn.model.urdf import urdf_chain
 from tests.pinocchio_checks import (
-    check_generalized_jacobian, check_momentum, check_poses, check_velocities,
+    check_closure_error, check_constraint_jacobian, check_generalized_jacobian,
+    check_grasp_map, check_kinetic_projection, check_momentum, check_momentum_matrix,
+    check_poses, check_prescribed_motion, check_velocities,
 )
 from tests.systems import assert_rel, case_at, perturb_and_close
 from tests.urdf_cases import (
@@ -73,6 +75,24 @@ def test_velocities_and_jacobians(case):
 
 def test_momentum_and_energy(case):
     check_momentum(case)
+
+
+def test_momentum_matrix_and_generalized_jacobian_matrix(case):
+    check_momentum_matrix(case)
+
+
+def test_prescribed_motion(case):
+    check_prescribed_motion(case, np.random.default_rng(10))
+
+
+def test_grasp_closure_and_projection(case):
+    """Grasp map, constraint Jacobian, the closure error of an open state, kinetic projection."""
+    if not case.system.has_payload:
+        pytest.skip("no payload")
+    check_grasp_map(case, np.random.default_rng(8))
+    check_constraint_jacobian(case)
+    check_closure_error(case, np.random.default_rng(9))
+    check_kinetic_projection(case, np.random.default_rng(11))
 
 
 @pytest.mark.parametrize("name", ["panda", "mixed", "random"])

@@ -1,5 +1,6 @@
 """Pinocchio's closed chain for a coopdyn system: state conversion, ``constraintDynamics``
-and a Python RK4 loop over it (positions on the Lie group with ``pin.integrate``).
+and a Python RK4 loop over it (4th order, in embedded coordinates: quaternions integrated
+as vectors and renormalised after each step, as coopdyn's own integrator does).
 
 Shared by the simulation tests (an independent integration to compare against) and the
 benchmarks (the peer coopdyn is timed against).
@@ -8,6 +9,7 @@ benchmarks (the peer coopdyn is timed against).
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -108,34 +110,91 @@ class PinocchioConstrained:
         return base, joints
 
     def rk4(self, duration: float = 1.0, dt: float = 1e-3, record: bool = True):
-        """A Python RK4 loop over ``constraintDynamics``; positions on the Lie group with
-        ``pin.integrate``. Returns the final ``(q, v)`` (and fills ``self.last_q/v`` arrays
-        with every step if ``record``)."""
+        """Classical 4th-order Runge–Kutta over ``constraintDynamics`` in embedded coordinates.
+
+        The configuration is integrated as a vector, as coopdyn's own integrator does
+        (:mod:`coopdyn.simulation.integrators`): each free flyer's position with
+        ``ṗ = R(quat) v`` and its quaternion ``[x, y, z, w]`` with ``q̇uat = ½ quat ⊗ (ω, 0)``
+        (``v, ω`` its local twist, ``R`` from the normalised quaternion), one-coordinate joints
+        with ``q̇ = v``; the velocity with Pinocchio's accelerations. The quaternions are
+        renormalised after each step, and every stage configuration reaches Pinocchio with unit
+        quaternions (their derivatives use the stage values, as coopdyn's do). Four
+        ``constraintDynamics`` calls per step, no stabilisation, no projection; the rest is a few
+        NumPy operations per stage (measured ~1.2× the time of the former Lie-group loop over
+        ``pin.integrate``, which was only second order on SE(3)).
+        Returns the final ``(q, v)`` (and fills ``self.last_q/v`` arrays with every step if
+        ``record``).
+        """
         model, data = self.ref.model, self.ref.data
         cm, cd_, prox, tau = self.cmodels, self.cdatas, self.prox, self.tau
         f = pin.constraintDynamics
-        integrate = pin.integrate
+        flyers, coordinates = embedded_layout(model)
+        nq = model.nq
         steps = int(round(duration / dt))
-        q, v = self.q.copy(), self.v.copy()
-        Q = np.empty((steps + 1, q.size)) if record else None
-        V = np.empty((steps + 1, v.size)) if record else None
-        if record:
-            Q[0], V[0] = q, v
+        x = np.concatenate([self.q, self.v])      # [q (nq); v (nv)]
+        Q = np.empty((steps + 1, nq)) if record else None
+        V = np.empty((steps + 1, model.nv)) if record else None
         h2, h6 = 0.5 * dt, dt / 6.0
+        flyers = [(p, nq + w) for p, w in flyers]            # indices into x
+        coordinates = [(qs, slice(nq + vs.start, nq + vs.stop)) for qs, vs in coordinates]
+        K = np.empty((4, x.size))                 # the stage derivatives k1…k4
+        weights = h6 * np.array([1.0, 2.0, 2.0, 1.0])
+
+        def stage(y, yd):
+            """``yd = ẋ`` at the stage state ``y`` (quaternions of any norm; normalised in ``y``
+            once their derivative is taken, for Pinocchio); returns ``yd``."""
+            for qs, vs in coordinates:
+                yd[qs] = y[vs]
+            for p, w in flyers:
+                qx, qy, qz, qw = y[p + 3:p + 7].tolist()
+                u1, u2, u3, a, b, e = y[w:w + 6].tolist()
+                n2 = qx * qx + qy * qy + qz * qz + qw * qw
+                c, k = 2.0 / n2, 1.0 / math.sqrt(n2)
+                xx, yy, zz = c * qx * qx, c * qy * qy, c * qz * qz
+                xy, xz, yz = c * qx * qy, c * qx * qz, c * qy * qz
+                sx, sy, sz = c * qw * qx, c * qw * qy, c * qw * qz
+                yd[p:p + 7] = (                          # R(quat/|quat|) v and ½ quat ⊗ (ω, 0)
+                    (1.0 - yy - zz) * u1 + (xy - sz) * u2 + (xz + sy) * u3,
+                    (xy + sz) * u1 + (1.0 - xx - zz) * u2 + (yz - sx) * u3,
+                    (xz - sy) * u1 + (yz + sx) * u2 + (1.0 - xx - yy) * u3,
+                    0.5 * (qw * a + qy * e - qz * b), 0.5 * (qw * b + qz * a - qx * e),
+                    0.5 * (qw * e + qx * b - qy * a), -0.5 * (qx * a + qy * b + qz * e))
+                y[p + 3:p + 7] = (qx * k, qy * k, qz * k, qw * k)
+            yd[nq:] = f(model, data, y[:nq], y[nq:], tau, cm, cd_, prox)
+            return yd
+
+        k1, k2, k3, k4 = K
         for k in range(steps):
-            a1 = f(model, data, q, v, tau, cm, cd_, prox).copy()
-            v2 = v + h2 * a1
-            a2 = f(model, data, integrate(model, q, h2 * v), v2, tau, cm, cd_, prox).copy()
-            v3 = v + h2 * a2
-            a3 = f(model, data, integrate(model, q, h2 * v2), v3, tau, cm, cd_, prox).copy()
-            v4 = v + dt * a3
-            a4 = f(model, data, integrate(model, q, dt * v3), v4, tau, cm, cd_, prox)
-            q = integrate(model, q, h6 * (v + 2.0 * (v2 + v3) + v4))
-            v = v + h6 * (a1 + 2.0 * (a2 + a3) + a4)
+            stage(x, k1)                           # also renormalises the last step's quaternions
             if record:
-                Q[k + 1], V[k + 1] = q, v
+                Q[k], V[k] = x[:nq], x[nq:]
+            stage(x + h2 * k1, k2)
+            stage(x + h2 * k2, k3)
+            stage(x + dt * k3, k4)
+            x += weights @ K                       # h/6 (k1 + 2 k2 + 2 k3 + k4)
+        for p, _ in flyers:
+            x[p + 3:p + 7] /= math.sqrt(x[p + 3:p + 7] @ x[p + 3:p + 7])
         if record:
+            Q[steps], V[steps] = x[:nq], x[nq:]
             self.last_q, self.last_v = Q, V
-        return q, v
+        return x[:nq].copy(), x[nq:].copy()
 
 
+def embedded_layout(model: pin.Model):
+    """``(free flyers [(idx_q, idx_v)], coordinates [(q slice, v slice)])``: the free-flyer
+    joints of ``model``, and the runs of one-coordinate (``nq == nv``) joints, merged where
+    consecutive."""
+    flyers, runs = [], []
+    for j in range(1, model.njoints):
+        nq, nv, q0, v0 = model.nqs[j], model.nvs[j], model.idx_qs[j], model.idx_vs[j]
+        if model.joints[j].shortname() == "JointModelFreeFlyer":
+            flyers.append((q0, v0))
+        elif nq == nv:
+            if runs and runs[-1][1] == q0 and runs[-1][3] == v0:
+                runs[-1][1] += nq
+                runs[-1][3] += nv
+            else:
+                runs.append([q0, q0 + nq, v0, v0 + nv])
+        else:  # pragma: no cover - the reference builds no other joint
+            raise ValueError(f"joint {model.names[j]!r}: nq {nq} != nv {nv}")
+    return flyers, [(slice(a, b), slice(c, d)) for a, b, c, d in runs]

@@ -92,3 +92,36 @@ def pinocchio_momentum(ref, q, v):
     c = ref.data.com[0]
     h = ref.data.hg
     return np.concatenate([h.angular + np.cross(c, h.linear), h.linear])
+
+
+def carried_accelerations(ref, q, v, a):
+    """For the model with the payload fixed to arm 0 (``fuse_payload``), at ``(q, v, a)`` with
+    any ``a`` (consistent or not): ``(closure residual (m, 6), payload acc (6,))``.
+
+    The residual of arm j is the classical acceleration of its EE frame minus that of the
+    payload's grasp frame (carried by arm 0), LOCAL_WORLD_ALIGNED, coopdyn ``[ω̇; a]``; the
+    payload acceleration ``[ω̇; a_com]`` world is that of the payload frame (its COM).
+    """
+    model, data = ref.model, ref.data
+    pin.forwardKinematics(model, data, q, v, a)
+    pin.updateFramePlacements(model, data)
+    lwa = pin.LOCAL_WORLD_ALIGNED
+    residual = []
+    for fe, fg in zip(ref.ee_frames, ref.grasp_frames):
+        ae = pin.getFrameClassicalAcceleration(model, data, fe, lwa)
+        ag = pin.getFrameClassicalAcceleration(model, data, fg, lwa)
+        residual.append(np.concatenate([ae.angular - ag.angular, ae.linear - ag.linear]))
+    M = ref.holder_placement
+    vl, al = M.actInv(data.v[ref.holder]), M.actInv(data.a[ref.holder])
+    R = (data.oMi[ref.holder] * M).rotation
+    a_o = np.concatenate([R @ al.angular, R @ (al.linear + np.cross(vl.angular, vl.linear))])
+    return np.array(residual), a_o
+
+
+def centroidal_rows(ref, q, v):
+    """``(A_g (6, nv), ḣ₀ (6,), com (3,), mass)``: the centroidal momentum rate
+    ``ḣ = A_g a + ḣ₀`` (``[linear; angular about the COM]``, world axes) of any ``a``."""
+    model, data = ref.model, ref.data
+    Ag = pin.computeCentroidalMap(model, data, q).copy()
+    dh0 = pin.computeCentroidalMomentumTimeVariation(model, data, q, v, np.zeros(model.nv)).vector
+    return Ag, np.array(dh0), data.com[0].copy(), float(data.mass[0])
