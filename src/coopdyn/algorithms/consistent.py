@@ -20,7 +20,7 @@ from coopdyn.algorithms.cframe import (
 from coopdyn.algorithms.closure import stacked_jacobian
 from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms
 from coopdyn.algorithms.dense import (
-    cholesky_solve, cholesky_solve_columns, matmul, matvec, matvec_t, psd_pinv_solve,
+    cholesky_solve, cholesky_solve_columns, least_norm_solve, matmul, matvec, matvec_t,
 )
 from coopdyn.algorithms.inverse import accumulate_composites, payload_wrench
 from coopdyn.algorithms.kinematics import base_rotation, base_twist_map_into
@@ -137,11 +137,10 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
         base_term = matvec(Jb, Hbb_c0)
         rhs += base_term
         demand = max(demand, np.max(np.abs(base_term)))
-    # least-norm least-squares change from the preferred q̈: x = Jqᵀ (Jq Jqᵀ)⁺ (rhs − Jq q̈*)
-    JJ = matmul(Jq, np.ascontiguousarray(Jq.T))
+    # least-norm least-squares change from the preferred q̈: x = q̈* + Jq⁺ (rhs − Jq q̈*)
     preferred = matvec(Jq, qdd_preferred)
     demand = max(demand, np.max(np.abs(preferred)))
-    x = qdd_preferred + matvec_t(Jq, psd_pinv_solve(JJ, rhs - preferred))
+    x = qdd_preferred + least_norm_solve(Jq, rhs - preferred)
     if mode == FREE_FLOATING:
         ab = -(Hbb_c0 + matvec(Hbb_Hbq, x))
     return x, ab, matvec(Jq, x) - rhs, demand

@@ -196,6 +196,67 @@ def psd_pinv_solve(A, b):
     return x
 
 
+
+@jit
+def least_norm_solve(A, b):
+    """Least-norm least-squares solution ``x = A⁺ b`` (c,) of ``A x = b``, A (r, c), b (r,).
+
+    With full row rank (to √:data:`PINV_RCOND`), by Householder QR of ``Aᵀ = Q R``: ``Rᵀ y = b``,
+    ``x = Q y``, whose error grows with cond(A) (through ``A Aᵀ`` it grows with cond(A)²).
+    Otherwise ``Aᵀ (A Aᵀ)⁺ b`` (:func:`psd_pinv_solve`), which drops the directions below
+    that bound.
+    """
+    r, c = A.shape
+    if r <= c:
+        M = np.empty((c, r))                 # Aᵀ, reduced in place to R (upper) and the reflectors
+        for i in range(r):
+            for k in range(c):
+                M[k, i] = A[i, k]
+        V = np.zeros((c, r))
+        top = 0.0
+        for k in range(r):
+            norm = 0.0
+            for i in range(k, c):
+                norm += M[i, k] * M[i, k]
+            norm = np.sqrt(norm)
+            alpha = -norm if M[k, k] >= 0.0 else norm
+            vv = 0.0
+            for i in range(k, c):
+                V[i, k] = M[i, k]
+            V[k, k] -= alpha
+            for i in range(k, c):
+                vv += V[i, k] * V[i, k]
+            if vv > 0.0:
+                for j in range(k, r):        # M[k:, j] -= 2 v (vᵀ M[k:, j]) / vᵀv
+                    t = 0.0
+                    for i in range(k, c):
+                        t += V[i, k] * M[i, j]
+                    t *= 2.0 / vv
+                    for i in range(k, c):
+                        M[i, j] -= t * V[i, k]
+                for i in range(k, c):
+                    V[i, k] /= np.sqrt(vv)
+            top = max(top, abs(M[k, k]))
+        bound = np.sqrt(PINV_RCOND) * top
+        full = top > 0.0
+        for k in range(r):
+            full = full and abs(M[k, k]) > bound
+        if full:
+            x = np.zeros(c)
+            for i in range(r):               # Rᵀ y = b
+                t = b[i]
+                for j in range(i):
+                    t -= M[j, i] * x[j]
+                x[i] = t / M[i, i]
+            for k in range(r - 1, -1, -1):   # x = H_0 … H_{r−1} [y; 0]
+                t = 0.0
+                for i in range(k, c):
+                    t += V[i, k] * x[i]
+                for i in range(k, c):
+                    x[i] -= 2.0 * t * V[i, k]
+            return x
+    return matvec_t(A, psd_pinv_solve(matmul(A, np.ascontiguousarray(A.T)), b))
+
 @jit
 def spd_solve(A, b):
     """``A x = b`` by Cholesky, falling back to the pseudo-inverse if ``A`` is singular.
