@@ -166,3 +166,12 @@ def test_a_batch_of_one_state_may_be_given_as_plain_vectors(servicer):
         cd.forward_dynamics_batch(system, state.base_position, state.base_quaternion,
                                   state.base_twist, np.stack([state.q] * 2),
                                   np.stack([state.qd] * 2), np.stack([tau] * 2))
+
+
+def test_a_fixed_base_ignores_the_base_wrench_even_when_it_is_not_finite():
+    system = cd.examples.load("fixed_dual_arm")
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    tau = np.linspace(-1.0, 1.0, system.n_joints)
+    plain = cd.forward_dynamics(system, state, tau)
+    for wrench in (np.full(6, 5.0), np.full(6, np.nan)):
+        np.testing.assert_array_equal(cd.forward_dynamics(system, state, tau, wrench).qdd, plain.qdd)

@@ -211,9 +211,13 @@ def test_adaptive_integration_matches_rk4():
 
 def test_baumgarte_keeps_the_closure_without_projection():
     system, state = _moving_example(seed=6, speed=1.0)
-    drift = cd.simulate(system, state, duration=4.0, dt=5e-3, projection=False)
-    tr = cd.simulate(system, state, duration=4.0, dt=5e-3, projection=False, baumgarte=True)
-    assert tr.ok and tr.meta["baumgarte"] == list(cd.simulation.baumgarte_gains(5e-3))
+    stopped = cd.simulate(system, state, duration=4.0, dt=5e-3, projection=False)
+    assert stopped.status == "closure" and "with projection off" in stopped.message
+    assert stopped.closure_error_norm().max() <= 1e-6 < 4.0 - stopped.t[-1]   # the default tol
+    loose = dict(duration=4.0, dt=5e-3, projection=False, failure_tol=1e-3)
+    drift = cd.simulate(system, state, **loose)
+    tr = cd.simulate(system, state, baumgarte=True, **loose)
+    assert drift.ok and tr.ok and tr.meta["baumgarte"] == list(cd.simulation.baumgarte_gains(5e-3))
     free, held = drift.closure_error_norm(), tr.closure_error_norm()
     assert free[-1] > 1e-5 and held[-1] < 1e-3 * free[-1]      # drift grows; Baumgarte pulls back
     assert held.max() < 1e-5
@@ -284,9 +288,11 @@ def _kick(system, base_wrench=None):
 
 def test_a_closure_that_cannot_be_restored_stops_the_run():
     system, state = _moving_example()
-    # a thruster wrench: momentum is not conserved, so only the closure check can stop it
+    # a thruster wrench: momentum is not conserved, but the energy balance (kinetic + potential
+    # − the work of the torques and the thrust) shows the breakdown, before the closure fails
     tr = cd.simulate(system, state, duration=1.0, dt=1e-2, controller=_kick(system, np.full(6, 1e-3)))
-    assert tr.status in ("closure", "nan") and tr.message
+    assert tr.status == "diverged" and "energy balance error" in tr.message
+    assert "the closure could not be restored" in tr.message
     assert 0.1 <= tr.t[-1] < 1.0 and np.all(np.isfinite(tr.q))
 
 

@@ -84,7 +84,23 @@ def scenarios() -> None:
         summarize(s, simulate_scenario(s))
 
 
-JOBS: tuple[Callable[[], None], ...] = (scenarios, api_dynamics, api_kinematics)
+def simulation_modes() -> None:
+    """The integrator paths no shipped scenario takes: rk45 and dop853, projection off (with
+    and without Baumgarte), a thrust profile."""
+    import coopdyn as cd
+
+    system = cd.examples.load(_SYSTEM)
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    short = dict(duration=0.01, dt=1e-3)
+    for method in ("rk45", "dop853"):
+        cd.simulate(system, state, method=method, **short)
+    cd.simulate(system, state, projection=False, **short)
+    cd.simulate(system, state, projection=False, baumgarte=True, **short)
+    thrust = cd.WrenchProfile(times=[0.0, 0.005], values=np.full((2, 6), 0.1), interpolation="hold")
+    cd.simulate(system, state, base_wrench=thrust, **short)
+
+
+JOBS: tuple[Callable[[], None], ...] = (scenarios, api_dynamics, api_kinematics, simulation_modes)
 
 
 def _timed(job: Callable[[], None]) -> tuple[str, float]:

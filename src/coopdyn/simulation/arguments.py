@@ -17,6 +17,21 @@ def constant_wrench(value) -> np.ndarray:
     return check_vector("base_wrench", w, 6)
 
 
+def real_numbers(what: str, value, t: float) -> None:
+    """TypeError unless ``value`` (what a user callable returned at ``t``, s, as ``what``) holds
+    real numbers: complex numbers would lose their imaginary part, booleans are no torques."""
+    kind = getattr(value, "dtype", None)
+    if kind is None and isinstance(value, (list, tuple, complex, bool, np.generic)):
+        try:
+            kind = np.asarray(value).dtype
+        except (TypeError, ValueError):          # ragged: the shape check names it
+            return
+    if getattr(kind, "kind", "") in ("c", "b"):
+        name = "complex" if kind.kind == "c" else "boolean"
+        raise TypeError(f"{what} must hold real numbers (float or int); at t = {t:.6g} s it held "
+                        f"{name} values ({kind})")
+
+
 def controller_output(controller, t, state, n):
     """``controller(t, state)`` checked: ``(tau (n,), base_wrench (6,))`` as fresh arrays."""
     out = controller(t, state)
@@ -24,6 +39,8 @@ def controller_output(controller, t, state, n):
         size = f" of length {len(out)}" if isinstance(out, (tuple, list)) else ""
         raise TypeError(f"a controller must return (tau, base_wrench), a tuple or list of two; "
                         f"at t = {t:.6g} s it returned a {type(out).__name__}{size}")
+    real_numbers("the controller's tau", out[0], t)
+    real_numbers("the controller's base_wrench", out[1], t)
     tau = float_array(out[0])
     fb = np.zeros(6) if out[1] is None else float_array(out[1])
     if tau is None or fb is None or tau.shape != (n,) or fb.shape != (6,):
@@ -35,7 +52,9 @@ def controller_output(controller, t, state, n):
 
 def profile_output(wfun, t):
     """The base_wrench callable's value at ``t``, checked: (6,)."""
-    return check_returned("base_wrench(t)", wfun(t), 6, t, " wrench [n; f] (N·m, N), base frame")
+    value = wfun(t)
+    real_numbers("base_wrench(t)", value, t)
+    return check_returned("base_wrench(t)", value, 6, t, " wrench [n; f] (N·m, N), base frame")
 
 
 def step_count(span: float, dt: float) -> tuple[int, str | None]:

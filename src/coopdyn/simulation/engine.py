@@ -3,12 +3,15 @@
 The state integrates on SE(3) × Rⁿ (the base quaternion is renormalised after each step),
 the closure is projected back after each step (positions by damped Newton, velocities in
 the kinetic-energy metric, which keeps the momentum), and a fault stops the run with a
-diagnostic while keeping the trajectory so far.
+diagnostic while keeping the trajectory so far. The work of the joint torques and of the
+base wrench is integrated with the state (same stages, same weights), so that the energy
+balance of :mod:`coopdyn.simulation.divergence` checks the accuracy of every run.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 from typing import Callable
 
@@ -16,15 +19,17 @@ import numba
 import numpy as np
 
 from coopdyn._jit import is_compiled
-from coopdyn.algorithms.constrained import STATUS_OK
 from coopdyn.dynamics import check_baumgarte, forward_dynamics
 from coopdyn.kinematics import forward_kinematics
 from coopdyn.simulation import arguments as _args
 from coopdyn.simulation import divergence as _div
 from coopdyn.simulation import integrators as _int
+from coopdyn.simulation.adaptive import adaptive_run, stage_status
 from coopdyn.simulation.diagnostics import row_diagnostics
 from coopdyn.simulation.profile import WrenchProfile, profile_value
-from coopdyn.simulation.projection import PROJECTION_FAILED, project_state
+from coopdyn.simulation.projection import (
+    PROJECTION_FAILED, project_state, rate_closure_error,
+)
 from coopdyn.simulation.trajectory import Trajectory
 from coopdyn.state import State, check_count, check_positive, check_state
 
@@ -55,36 +60,80 @@ def unpack_state(x: np.ndarray, n: int) -> State:
     return State.from_vector(x[:13 + 2 * n])
 
 
-def _profile_arrays(base_wrench):
-    """(times, values, mode, callable or None) of the base-wrench argument."""
+def _profile_arrays(base_wrench, fixed: bool):
+    """(times, values, mode, callable or None) of the base-wrench argument (a fixed base
+    ignores a table: none is passed on; a callable is still called, its value ignored)."""
     if base_wrench is None:
         return np.zeros(0), np.zeros((0, 6)), 0, None
     if callable(base_wrench) and not isinstance(base_wrench, WrenchProfile):
         return np.zeros(0), np.zeros((0, 6)), 0, base_wrench
     p = base_wrench if isinstance(base_wrench, WrenchProfile) else \
         WrenchProfile.constant(_args.constant_wrench(base_wrench))
+    if fixed:
+        return np.zeros(0), np.zeros((0, 6)), 0, None
     # writeable copies of the profile's read-only arrays: a read-only array is another type
     # to the compiled loop, which would then compile a second rk4_run (about 15 s)
     return np.array(p.times), np.array(p.values), p.mode, None
 
 
 class _Run:
-    """Buffers and bookkeeping of one run (internal)."""
+    """Buffers and bookkeeping of one run (internal).
 
-    def __init__(self, system, n_steps):
+    Only the saved rows are stored: step ``g`` is recorded in row :meth:`slot` ``(g)`` =
+    ``⌈g / save_every⌉``, so the steps on the saving grid keep their rows and the last step
+    recorded always ends the buffers (:func:`~coopdyn.simulation.integrators.saved_row`).
+    """
+
+    def __init__(self, system, n_steps, save_every, dt, duration):
         m = system.model
-        nx = 13 + 2 * m.n_joints
-        self.X = np.empty((n_steps + 1, nx))
-        self.XD = np.empty((n_steps + 1, nx))
-        self.AO = np.empty((n_steps + 1, 6))
-        self.FE = np.empty((n_steps + 1, m.n_arms, 6))
-        self.FB = np.empty((n_steps + 1, 6))
-        self.TAU = np.zeros((n_steps + 1, m.n_joints))
+        n, na = m.n_joints, m.n_arms
+        nx = 13 + 2 * n
+        self.every, self.n_steps, self.dt, self.duration = save_every, n_steps, dt, duration
+        rows = self.slot(n_steps) + 1
+        # the buffers below, the diagnostics of the saved rows, and the Trajectory's own copies
+        per_row = 8 * ((2 * nx + 6 + 6 * na + 6 + n + 2) + (47 + 12 * na) + (77 + 4 * n + 18 * na))
+        problem = _too_large(rows * per_row)
+        try:
+            if problem is None:
+                self.X = np.empty((rows, nx))
+                self.XD = np.empty((rows, nx))
+                self.AO = np.empty((rows, 6))
+                self.FE = np.empty((rows, m.n_arms, 6))
+                self.FB = np.empty((rows, 6))
+                self.TAU = np.zeros((rows, m.n_joints))
+                self.WK = np.zeros((rows, 2))      # work done up to each row [W, ∫|power|], J
+        except MemoryError:
+            problem = "more than can be allocated"
+        if problem is not None:
+            raise ValueError(
+                f"duration {duration:g} s at dt {dt:g} s is {n_steps} steps; with save_every = "
+                f"{save_every} that keeps {rows} rows, about {rows * per_row / 1e9:.3g} GB, "
+                f"{problem}: raise save_every, or dt, or shorten the duration") from None
         self.command = np.zeros(m.n_joints + 6)   # the held [tau; base wrench] of the last call
-        self.rows = 0
+        self.work = np.zeros(3)                   # [W, ∫|power| dt] (J) and 1.0 once thrust acted
+        self.rows = 0                             # steps recorded (the saved rows are fewer)
         self.status = _int.OK
         self.interrupted = False
         self.error = ""                            # what a user callable raised, with its time
+
+    def slot(self, g: int) -> int:
+        """The buffer row of step ``g``."""
+        return (g + self.every - 1) // self.every
+
+    def time(self, g: int) -> float:
+        """The time of step ``g`` (s): ``g dt``, and exactly ``duration`` at the end."""
+        return self.duration if g == self.n_steps else g * self.dt
+
+
+def _too_large(size: int) -> str | None:
+    """Why ``size`` bytes cannot be held (more than the machine's memory), or None."""
+    try:
+        memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):     # not a POSIX system: the allocation decides
+        return None
+    if size > memory:
+        return f"more than this machine's {memory / 1e9:.3g} GB of memory"
+    return None
 
 
 def simulate(system, state: State, duration: float = 10.0, dt: float = 1e-3,
@@ -116,14 +165,20 @@ def simulate(system, state: State, duration: float = 10.0, dt: float = 1e-3,
     projection : restore the closure after every step (default), to ``projection_tol``
         (rad, m). baumgarte : ``(k_p, k_d)`` gains ≥ 0 (1/s², 1/s), or True for
         :func:`baumgarte_gains`; off by default (None or False).
-    save_every : keep every k-th step, an int ≥ 1 (the last one is always kept).
+    save_every : keep every k-th step, an int ≥ 1 (the last one is always kept); only the kept
+        rows are stored, and a run whose rows would not fit in memory is refused (ValueError).
     progress : called with the completed fraction as the run advances.
 
     The state must be closed to ``failure_tol`` (rad, m; use :func:`coopdyn.close_chain`); it
-    is projected once before the first step. A NaN (the message names the controller or the
-    base_wrench callable when their output was not finite), a closure that projection cannot
-    restore, or a constraint that turns singular stops the run: the returned trajectory then
-    has ``status`` set and a one-line ``message``, and ends at the last good state. Ctrl-C
+    is projected once before the first step. Without projection its rates must be consistent
+    with the closure to ``failure_tol`` relative to the largest rate (use
+    :func:`coopdyn.project_velocity`), and a closure error above ``failure_tol`` stops the run.
+    A NaN (the message names the controller or the base_wrench callable when their output was
+    not finite), a closure that projection cannot restore, or a constraint that turns singular
+    stops the run: the returned trajectory then has ``status`` set and a one-line ``message``,
+    and ends at the last good state. A run whose energy balance breaks (or, free-floating
+    without gravity, whose momentum drifts: :mod:`coopdyn.simulation.divergence`) is cut at its
+    last accurate row with status ``"diverged"``. Ctrl-C
     returns what was computed with ``status == "interrupted"``. An exception raised by the
     controller or a ``base_wrench`` callable propagates unchanged, with the trajectory up to the
     call that raised it as its ``trajectory`` attribute (status ``"error"``).
@@ -135,7 +190,8 @@ def simulate(system, state: State, duration: float = 10.0, dt: float = 1e-3,
     projection_tol = check_positive("projection_tol", projection_tol, " (rad, m)")
     failure_tol = check_positive("failure_tol", failure_tol, " (rad, m)")
     n_steps = _args.whole_steps(duration, dt, "duration")
-    profile = _profile_arrays(base_wrench)
+    save_every = int(save_every)
+    profile = _profile_arrays(base_wrench, system.model.fixed_base)
     every = 1 if control_period is None else _args.whole_steps(
         check_positive("control_period", control_period, " (s)"), dt, "control_period")
     if controller is None and control_period is None and profile[3] is None:
@@ -145,31 +201,33 @@ def simulate(system, state: State, duration: float = 10.0, dt: float = 1e-3,
     meta = dict(system=system.name, method=method, dt=dt, duration=duration, steps=n_steps,
                 control_period=every * dt if controller is not None else None,
                 projection=projection, baumgarte=[kp, kd], controller=_controller_name(controller))
-    drift_tol = _div.DRIFT_TOLERANCE if method == "rk4" else max(_div.DRIFT_TOLERANCE, 1e3 * rtol)
-    run = _Run(system, n_steps)
+    # an error-controlled integrator is as accurate as asked: its tolerance bounds the checks'
+    adaptive = 0.0 if method == "rk4" else 1e3 * rtol
+    tolerances = dict(drift=max(_div.DRIFT_TOLERANCE, adaptive),
+                      energy=max(_div.ENERGY_TOLERANCE, adaptive),
+                      closure=None if projection else failure_tol)
+    run = _Run(system, n_steps, save_every, dt, duration)
     wall = time.perf_counter()
 
     def trajectory() -> Trajectory:
-        return _trajectory(system, run, dt, save_every, controller, profile[3],
-                           {**meta, "wall_time": time.perf_counter() - wall}, drift_tol)
+        return _trajectory(system, run, controller, profile[3],
+                           {**meta, "wall_time": time.perf_counter() - wall}, tolerances)
 
     try:
         x = _loop(system, run, x0, dt, n_steps, every, controller, profile, opts, progress,
                   method, rtol, atol)
+        if run.status == _int.OK:
+            _final_row(system, run, x, controller, profile, opts, on_schedule=n_steps % every == 0)
     except (KeyboardInterrupt, SystemError) as err:
         # Ctrl-C that lands while a kernel runs surfaces as a SystemError caused by it
         if not isinstance(err, KeyboardInterrupt) and not _interrupted(err):
             raise
         run.interrupted = True
-        x = run.X[run.rows - 1] if run.rows else x0
     except Exception as err:
-        t = run.rows * dt
+        t = run.time(run.rows)
         run.error = f"{type(err).__name__} raised at t = {t:.6g} s: {err}"
         _keep_with(err, trajectory(), t)
         raise
-    if run.status == _int.OK and not run.interrupted:
-        _final_row(system, run, x, n_steps * dt, controller, profile, kp, kd,
-                   on_schedule=n_steps % every == 0)
     return trajectory()
 
 
@@ -185,6 +243,12 @@ def _initial(system, state, kp, kd, projection, projection_tol, failure_tol):
         x0, flag = project_state(m.bodies, m.arms, m.system, x0, projection_tol, failure_tol)
         if flag == PROJECTION_FAILED:
             raise ValueError("the initial state could not be projected onto the closure")
+    else:                               # nothing would correct them: inconsistent rates are refused
+        rate = float(rate_closure_error(m.bodies, m.arms, m.system, x0))
+        if not rate <= failure_tol:
+            raise ValueError(f"the initial rates are not consistent with the closure (relative "
+                             f"error {rate:.3g} > failure_tol {failure_tol:g}) and projection is "
+                             "off; call coopdyn.project_velocity first")
     start = unpack_state(x0, m.n_joints)
     opts = dict(kp=kp, kd=kd, project=projection, proj_tol=projection_tol, fail_tol=failure_tol,
                 allow_redundant=not forward_dynamics(system, start, np.zeros(m.n_joints)).regular)
@@ -235,8 +299,9 @@ def _baumgarte(gains, dt) -> tuple[float, float]:
     return baumgarte_gains(dt) if gains is True else check_baumgarte(gains)
 
 
-def _command(controller, t, x, n, wfun):
-    """The held command ``(tau, base wrench)`` at ``t``: controller plus callable profile."""
+def _command(controller, t, x, n, wfun, fixed):
+    """The held command ``(tau, base wrench)`` at ``t``: controller plus callable profile (a
+    fixed base ignores the wrench: zeros)."""
     if controller is None:
         tau, fb = np.zeros(n), np.zeros(6)
     else:
@@ -244,7 +309,7 @@ def _command(controller, t, x, n, wfun):
         tau, fb = _args.controller_output(controller, t, arg, n)
     if wfun is not None:
         fb = fb + _args.profile_output(wfun, t)
-    return tau, fb
+    return tau, np.zeros(6) if fixed else fb
 
 
 def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progress, method,
@@ -252,8 +317,8 @@ def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progres
     """Chunks of whole control periods: a Python controller is called once per period with
     the steps compiled in between; a compiled one runs inside the compiled loop."""
     inside = is_compiled(controller) and method == "rk4" and profile[3] is None
-    if inside:
-        _command(controller, 0.0, x, system.model.n_joints, None)   # outputs checked once, here
+    if inside:                                                      # outputs checked once, here
+        _command(controller, 0.0, x, system.model.n_joints, None, system.model.fixed_base)
     span = every * max(1, CHUNK // every) if inside else every
     advance = _compiled_chunk if inside else _held_chunk
     k = 0
@@ -276,17 +341,16 @@ def _held_chunk(system, run, x, k, dt, steps, every, controller, profile, opts, 
     """One control period: the command at its start, held over ``steps`` steps."""
     m = system.model
     wt, wv, wmode, wfun = profile
-    tau, fb = _command(controller, k * dt, x, m.n_joints, wfun)
+    tau, fb = _command(controller, k * dt, x, m.n_joints, wfun, m.fixed_base)
     run.command[:m.n_joints], run.command[m.n_joints:] = tau, fb
-    sl = slice(k, k + steps)
-    run.TAU[sl] = tau
+    run.TAU[run.slot(k):run.slot(k + steps - 1) + 1] = tau
     if method != "rk4":
-        return _adaptive_run(system, run, x, k, dt, steps, tau, fb, profile, opts, method, rtol,
+        return adaptive_run(system, run, x, k, dt, steps, tau, fb, profile, opts, method, rtol,
                              atol)
     return _int.rk4_run(
-        m.bodies, m.arms, m.system, x, k * dt, dt, steps, tau, fb, wt, wv, wmode, opts["kp"],
+        m.bodies, m.arms, m.system, x, k, k * dt, dt, steps, tau, fb, wt, wv, wmode, opts["kp"],
         opts["kd"], opts["project"], opts["proj_tol"], opts["fail_tol"], opts["allow_redundant"],
-        run.X[sl], run.XD[sl], run.AO[sl], run.FE[sl], run.FB[sl])
+        run.every, run.X, run.XD, run.AO, run.FE, run.FB, run.WK, run.work)
 
 
 def _compiled_chunk(system, run, x, k, dt, steps, every, controller, profile, opts, method, rtol,
@@ -294,82 +358,36 @@ def _compiled_chunk(system, run, x, k, dt, steps, every, controller, profile, op
     """``steps`` RK4 steps with the compiled controller called inside the compiled loop."""
     m = system.model
     wt, wv, wmode, _ = profile
-    sl = slice(k, k + steps)
     try:
         return _int.rk4_run_controlled(
-            controller, every, m.bodies, m.arms, m.system, x, k * dt, dt, steps, wt, wv, wmode,
+            controller, every, m.bodies, m.arms, m.system, x, k, k * dt, dt, steps, wt, wv, wmode,
             opts["kp"], opts["kd"], opts["project"], opts["proj_tol"], opts["fail_tol"],
-            opts["allow_redundant"], run.X[sl], run.XD[sl], run.AO[sl], run.FE[sl], run.FB[sl],
-            run.TAU[sl], run.command)
+            opts["allow_redundant"], run.every, run.X, run.XD, run.AO, run.FE, run.FB, run.WK,
+            run.TAU, run.command, run.work)
     except numba.core.errors.TypingError as err:
         raise TypeError("a compiled controller must be f(t, x) -> (tau (n,), base_wrench (6,)) "
                         f"of float64 arrays; Numba could not call it: {str(err).splitlines()[0]}"
                         ) from None
 
 
-def _adaptive_run(system, run, x, k0, dt, steps, tau, fb, profile, opts, method, rtol, atol):
-    for i in range(steps):
-        k = k0 + i
-        x_next, status, run.XD[k], run.AO[k], run.FE[k], run.FB[k] = _adaptive_step(
-            system, x, k * dt, dt, tau, fb, profile, opts, method, rtol, atol)
-        run.X[k] = x
-        if status != _int.OK:
-            return i + 1, status, x
-        x = x_next
-    return steps, _int.OK, x
-
-
-def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol):
-    """One output interval with scipy's error-controlled integrator (split at the profile's
-    instants inside it, as :func:`~coopdyn.simulation.integrators.rk4_step` is), then projection."""
-    from scipy.integrate import solve_ivp   # imported on first use: a quarter second saved at import
-    m = system.model
-    wt, wv, wmode, _ = profile
-    kp, kd = opts["kp"], opts["kd"]
-
-    def wrench(a, b, s):
-        f = np.empty(6)
-        _int.stage_wrench_into(wt, wv, wmode, a, b, s, fb, f)
-        return f
-
-    end = t + dt
-    a, b = t, _int.segment_end(wt, t, end)
-    f0 = wrench(a, b, t)
-    k1, a_o, f_e, s1 = _int.derivative(m.bodies, m.arms, m.system, x, tau, f0, kp, kd)
-    if s1 != STATUS_OK and not (opts["allow_redundant"]):
-        return x, _int.SINGULAR, k1, a_o, f_e, f0
-    y = x
-    while True:
-        sol = solve_ivp(lambda s, z: _int.derivative(m.bodies, m.arms, m.system, z, tau,
-                                                     wrench(a, b, s), kp, kd)[0],
-                        (a, b), y, method=method.upper(), rtol=rtol, atol=atol)
-        y = sol.y[:, -1].copy()
-        if not sol.success or not np.all(np.isfinite(y)):
-            return x, _int.NAN, k1, a_o, f_e, f0
-        if b >= end:
-            break
-        a, b = b, _int.segment_end(wt, b, end)
-    y[3:7] /= np.linalg.norm(y[3:7])
-    if opts["project"]:
-        y, flag = project_state(m.bodies, m.arms, m.system, y, opts["proj_tol"], opts["fail_tol"])
-        if flag == PROJECTION_FAILED:
-            return x, _int.CLOSURE, k1, a_o, f_e, f0
-    return y, _int.OK, k1, a_o, f_e, f0
-
-
-def _final_row(system, run, x, t, controller, profile, kp, kd, *, on_schedule: bool):
-    """Accelerations and wrenches at the last state ``t``: under a new command when ``t`` is a
-    control instant, else under the one held since the last instant."""
+def _final_row(system, run, x, controller, profile, opts, *, on_schedule: bool):
+    """Accelerations and wrenches at the last state, at ``t = duration``: under a new command
+    when ``t`` is a control instant, else under the one held since the last instant. Its
+    status follows the steps' rule (a NaN command stops the run with status nan)."""
     m = system.model
     wt, wv, wmode, wfun = profile
     n = m.n_joints
-    tau, fb = _command(controller, t, x, n, wfun) if on_schedule else \
+    t = run.duration
+    tau, fb = _command(controller, t, x, n, wfun, m.fixed_base) if on_schedule else \
         (run.command[:n].copy(), run.command[n:].copy())
     f0 = profile_value(wt, wv, wmode, t) + fb
-    k1, a_o, f_e, _ = _int.derivative(m.bodies, m.arms, m.system, x, tau, f0, kp, kd)
-    k = run.rows
-    run.X[k], run.XD[k], run.AO[k], run.FE[k], run.FB[k], run.TAU[k] = x, k1, a_o, f_e, f0, tau
-    run.rows = k + 1
+    k1, a_o, f_e, s = _int.derivative(m.bodies, m.arms, m.system, x, tau, f0, opts["kp"],
+                                      opts["kd"])
+    r = run.slot(run.rows)
+    run.X[r], run.XD[r], run.AO[r], run.FE[r], run.FB[r], run.TAU[r] = x, k1, a_o, f_e, f0, tau
+    run.WK[r] = run.work[:2]
+    run.rows += 1
+    run.status = stage_status(s, opts["allow_redundant"])
 
 
 _MESSAGES = {
@@ -382,38 +400,43 @@ _MESSAGES = {
 }
 
 
-def _fault_message(run, dt, controller, wfun) -> str:
+def _fault_message(run, controller, wfun, failure_tol) -> str:
     """The one-line diagnostic of the fault in the step from the last row (a non-finite step
-    names the command; a wrong-size command names the time of the call, the next step)."""
+    names the command; a wrong-size command names the time of the call, the next step;
+    ``failure_tol`` is given when projection is off)."""
     k = run.rows - 1
-    t = (k + (run.status == _int.CONTROLLER)) * dt
-    if run.status == _int.NAN and not np.all(np.isfinite(run.TAU[k])):
+    r = run.slot(k)
+    t = run.time(k + (run.status == _int.CONTROLLER))
+    if run.status == _int.NAN and not np.all(np.isfinite(run.TAU[r])):
         return f"the controller returned a non-finite tau at t = {t:.6g} s"
-    if run.status == _int.NAN and not np.all(np.isfinite(run.FB[k])):
+    if run.status == _int.NAN and not np.all(np.isfinite(run.FB[r])):
         source = "the base_wrench callable" if controller is None else \
             "the controller" if wfun is None else "the controller or the base_wrench callable"
         return f"{source} returned a non-finite base_wrench at t = {t:.6g} s"
+    if run.status == _int.CLOSURE and failure_tol is not None:
+        return (f"the closure error exceeded failure_tol ({failure_tol:g} rad, m) in the step "
+                f"from t = {t:.6g} s, with projection off (the trajectory ends before it)")
     return _MESSAGES[run.status].format(t=t)
 
 
-def _trajectory(system, run, dt, save_every, controller, wfun, meta, drift_tol) -> Trajectory:
+def _trajectory(system, run, controller, wfun, meta, tolerances) -> Trajectory:
     m = system.model
     n, na = m.n_joints, m.n_arms
     rows = run.rows
-    keep = np.unique(np.concatenate([np.arange(0, rows, save_every), [rows - 1]])) if rows else \
-        np.zeros(0, dtype=int)
-    X, XD = run.X[keep], run.XD[keep]
-    FE = np.ascontiguousarray(run.FE[keep])
-    T = len(keep)
+    T = run.slot(rows - 1) + 1 if rows else 0
+    steps = np.minimum(np.arange(T) * run.every, rows - 1)
+    X, XD, FE = run.X[:T], run.XD[:T], run.FE[:T]
     pose = np.zeros((T, 4, 4))
     twist = np.zeros((T, 6))
     P = np.zeros((T, 6))
     KE = np.zeros(T)
+    PE = np.zeros(T)
     closure = np.zeros((T, na, 6))
     internal = np.zeros((T, na, 6))
-    row_diagnostics(m.bodies, m.arms, m.system, np.ascontiguousarray(X), FE, pose, twist, P, KE,
-                    closure, internal)
-    t = keep * dt
+    row_diagnostics(m.bodies, m.arms, m.system, X, FE, pose, twist, P, KE, PE, closure, internal)
+    t = steps * run.dt
+    if rows == run.n_steps + 1:
+        t[-1] = run.duration                      # not n_steps * dt, which may miss it by an ulp
     reference = np.full((T, 4, 4), np.nan)
     if controller is not None and hasattr(controller, "reference"):
         for i, ti in enumerate(t):
@@ -428,31 +451,65 @@ def _trajectory(system, run, dt, save_every, controller, wfun, meta, drift_tol) 
     elif run.error:
         message = run.error
     elif run.status != _int.OK:
-        message = _fault_message(run, dt, controller, wfun)
+        message = _fault_message(run, controller, wfun, tolerances["closure"])
     traj = Trajectory(
         t=t, q=X[:, 13:13 + n], qd=X[:, 13 + n:], qdd=XD[:, 13 + n:],
         base_position=X[:, 0:3], base_quaternion=X[:, 3:7], base_twist=X[:, 7:13],
         base_acc=XD[:, 7:13], payload_pose=pose, payload_twist=twist, momentum=P,
-        kinetic_energy=KE, closure_error=closure, tau=run.TAU[keep],
-        base_wrench=run.FB[keep] if not m.fixed_base else np.zeros((T, 6)),
+        kinetic_energy=KE, closure_error=closure, tau=run.TAU[:T],
+        base_wrench=run.FB[:T] if not m.fixed_base else np.zeros((T, 6)),
         ee_wrenches=FE, internal_wrenches=internal, payload_reference=reference,
         status=status, message=message, meta=meta)
-    return _cut_at_divergence(system, traj, drift_tol)
+    return _cut(system, traj, PE, run.WK[:T], run.work[2] != 0.0, tolerances)
 
 
-def _cut_at_divergence(system, traj: Trajectory, tolerance: float) -> Trajectory:
-    """``traj`` up to its last accurate row, when momentum should be conserved and is not
-    (:mod:`coopdyn.simulation.divergence`); a later fault is kept in the message."""
-    if not (len(traj) and _div.conserves_momentum(system, traj.base_wrench)):
+def _cut(system, traj: Trajectory, potential: np.ndarray, work: np.ndarray, thrust: bool,
+         tolerances: dict) -> Trajectory:
+    """``traj`` up to its last accurate row (:mod:`coopdyn.simulation.divergence`): the first
+    row where the momentum should be conserved and is not, where the energy balance
+    ``T + V − W`` breaks (``potential`` V (rows,) J, ``work`` (rows, 2) ``[W, ∫|power|]`` J), or,
+    with projection off, where the closure error exceeds ``failure_tol``. A later fault is
+    kept in the message."""
+    if not len(traj):
         return traj
-    k = _div.first_drifting_row(system, traj.momentum, traj.kinetic_energy, tolerance)
-    if k is None:
+    found = []                                  # (row, which)
+    if _div.conserves_momentum(system, thrust):
+        k = _div.first_drifting_row(system, traj.momentum, traj.kinetic_energy,
+                                    tolerances["drift"])
+        if k is not None:
+            found.append((k, 0))
+    k = _div.first_unbalanced_row(traj.kinetic_energy, potential, work[:, 0], work[:, 1],
+                                  tolerances["energy"])
+    if k is not None:
+        found.append((k, 1))
+    failure_tol = tolerances["closure"]
+    if failure_tol is not None:
+        bad = np.flatnonzero(~(traj.closure_error_norm() <= failure_tol))
+        if bad.size:
+            found.append((int(bad[0]), 2))
+    if not found:
         return traj
-    last = State(base_position=traj.base_position[k - 1], base_quaternion=traj.base_quaternion[k - 1],
-                 base_twist=traj.base_twist[k - 1], q=traj.q[k - 1], qd=traj.qd[k - 1])
-    drift = float(np.linalg.norm(traj.momentum[k, 3:] - traj.momentum[0, 3:]))
-    message = _div.drift_message(system, float(traj.t[k]), drift, last,
-                                 traj.meta["control_period"])
+    k, which = min(found)
+    t = float(traj.t[k])
+    if which == 2:
+        status = "closure"
+        message = (f"the closure error reached {traj.closure_error_norm()[k]:.3g} at t = "
+                   f"{t:.6g} s, above failure_tol ({failure_tol:g} rad, m), with projection off "
+                   "(the trajectory ends at the last state within it)")
+    else:
+        status = "diverged"
+        last = State(base_position=traj.base_position[k - 1],
+                     base_quaternion=traj.base_quaternion[k - 1],
+                     base_twist=traj.base_twist[k - 1], q=traj.q[k - 1], qd=traj.qd[k - 1])
+        period = traj.meta["control_period"]
+        if which == 0:
+            drift = float(np.linalg.norm(traj.momentum[k, 3:] - traj.momentum[0, 3:]))
+            message = _div.drift_message(system, t, drift, last, period)
+        else:
+            error, scale = _div.energy_balance(traj.kinetic_energy[:k + 1], potential[:k + 1],
+                                               work[:k + 1, 0], work[:k + 1, 1])
+            message = _div.energy_message(system, t, float(error[k]), float(scale[k]), last,
+                                          period)
     if traj.status != "ok":
         message += f"; the run went on to t = {traj.t[-1]:.6g} s: {traj.message}"
-    return dataclasses.replace(traj.slice(slice(0, k)), status="diverged", message=message)
+    return dataclasses.replace(traj.slice(slice(0, k)), status=status, message=message)

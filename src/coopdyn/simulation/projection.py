@@ -65,6 +65,38 @@ def relative_twist_error(bodies, arms, Rb, pb, Vb, qd, Rw, pw, ee_p):
     return worst
 
 
+@jit
+def closure_error_max(bodies, arms, system, x):
+    """Largest closure error (rad, m) of the state vector ``x``: the measure
+    :func:`project_state` restores, and the trajectories' ``closure_error`` (0 without a closure)."""
+    if not system[0].has_payload or arms.shape[0] < 2:
+        return 0.0
+    n = bodies.shape[0]
+    e, Rw, pw, ee_p = closure_residual(bodies, arms, np.ascontiguousarray(x[13:13 + n]),
+                                       quat_to_rotation(x[3:7]), np.ascontiguousarray(x[0:3]))
+    return np.max(np.abs(e))
+
+
+@jit
+def rate_closure_error(bodies, arms, system, x):
+    """Largest entry of ``G ν`` of the state vector ``x`` over its largest rate ``max(1e-3,
+    |ν|_∞)`` (dimensionless): how far its rates are from the closure's tangent space, as
+    :func:`project_state` measures it (0 without a closure)."""
+    s = system[0]
+    if not s.has_payload or arms.shape[0] < 2:
+        return 0.0
+    n = bodies.shape[0]
+    nb = 0 if s.fixed_base else 6
+    pb = np.ascontiguousarray(x[0:3])
+    Rb = quat_to_rotation(x[3:7])
+    e, Rw, pw, ee_p = closure_residual(bodies, arms, np.ascontiguousarray(x[13:13 + n]), Rb, pb)
+    scale = 1e-3
+    for k in range(nb + n):
+        scale = max(scale, abs(x[_rate_index(k, nb, n)]))
+    return relative_twist_error(bodies, arms, Rb, pb, np.ascontiguousarray(x[7:13]),
+                                np.ascontiguousarray(x[13 + n:]), Rw, pw, ee_p) / scale
+
+
 @jit_inline
 def _rate_index(k, nb, n):
     """Index in the state vector of entry ``k`` of the rates ``ν = [V_b (if floating); q̇]``."""

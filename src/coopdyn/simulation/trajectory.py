@@ -39,13 +39,17 @@ class Trajectory:
     ``Wᵀ`` (it does not move the payload; see :mod:`coopdyn.dynamics`), same frames and
     units. payload_reference : (T, 4, 4) the controller's desired payload pose, world, m, or
     NaN where there is none.
-    status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``, ``"closure"``, ``"singular"``,
-    ``"controller"``: a compiled controller returned arrays of the wrong size; ``"diverged"``:
-    a free-floating run's momentum drifted, :mod:`coopdyn.simulation.divergence`; ``"error"``:
+    status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``; ``"closure"``: projection could
+    not restore the closure, or without projection its error passed ``failure_tol``;
+    ``"singular"``; ``"controller"``: a compiled controller returned arrays of the wrong size;
+    ``"diverged"``: the energy balance broke, or a free-floating run's momentum drifted,
+    :mod:`coopdyn.simulation.divergence`; ``"error"``:
     a user callable raised, and the trajectory came with the exception, see
     :func:`~coopdyn.simulate`).
     message : a one-line diagnostic when ``status != "ok"``.
-    meta : free-form run information (system name, integrator, step, ...), JSON-serialisable.
+    meta : free-form run information (system name, integrator, step, ...), JSON-serialisable;
+    kept as JSON reads it back (tuples and arrays become lists, NumPy numbers Python ones), so
+    that :meth:`save` and :meth:`load` give an equal trajectory.
     """
 
     t: np.ndarray
@@ -75,6 +79,11 @@ class Trajectory:
             a = np.array(getattr(self, name), dtype=np.float64)
             a.flags.writeable = False
             object.__setattr__(self, name, a)
+        try:
+            meta = json.loads(json.dumps(dict(self.meta), default=_plain))
+        except (TypeError, ValueError) as err:
+            raise TypeError(f"Trajectory.meta must be JSON-serialisable: {err}") from None
+        object.__setattr__(self, "meta", meta)
         n_rows = self.t.shape[0]
         for name in _ARRAYS:
             if getattr(self, name).shape[0] != n_rows:
