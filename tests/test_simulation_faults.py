@@ -388,3 +388,31 @@ def test_meta_round_trips_through_a_file(tmp_path):
     assert back.equals(odd) and back.meta == odd.meta
     with pytest.raises(TypeError, match="JSON"):
         engine.dataclasses.replace(tr, meta={"f": object()})
+
+
+@pytest.mark.parametrize("save_every", [1, 3, 7])
+def test_an_exception_inside_a_compiled_chunk_keeps_every_step_it_recorded(save_every):
+    # A compiled controller raises mid-chunk: the trajectory attached to the error ends at the
+    # last step recorded before the call that raised (not at the chunk's start), and each kept
+    # row is that step's state (rows are shared between saved steps when save_every > 1).
+    import numba
+
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    n = system.n_joints
+
+    @numba.njit
+    def flaky(t, x):
+        if t > 0.1234:
+            raise ValueError("sensor lost")
+        return np.full(n, 0.5), np.zeros(6)
+
+    reference = cd.simulate(system, state, duration=0.2, dt=1e-3,
+                            controller=lambda t, s: (np.full(n, 0.5), np.zeros(6)))
+    with pytest.raises(ValueError, match="sensor lost") as info:
+        cd.simulate(system, state, duration=0.2, dt=1e-3, controller=flaky, save_every=save_every)
+    tr = info.value.trajectory
+    assert tr.status == "error" and "raised at t = 0.124 s" in tr.message
+    steps = np.rint(tr.t / 1e-3).astype(int)
+    assert steps[-1] == 123 and np.all(np.diff(steps[:-1]) == save_every)
+    np.testing.assert_array_equal(tr.q, reference.q[steps])

@@ -34,6 +34,7 @@ def adaptive_run(system, run, x, k0, dt, steps, tau, fb, profile, opts, method, 
         r = run.slot(k)
         run.X[r], run.XD[r], run.AO[r], run.FE[r], run.FB[r] = x, xd, a_o, f_e, f0
         run.WK[r] = run.work[:2]
+        run.work[3] = i + 1                                # steps recorded, for a cut run
         if status != _int.OK:
             return i + 1, status, x
         run.work[0] += dW

@@ -110,11 +110,16 @@ class _Run:
                 f"{save_every} that keeps {rows} rows, about {rows * per_row / 1e9:.3g} GB, "
                 f"{problem}: raise save_every, or dt, or shorten the duration") from None
         self.command = np.zeros(m.n_joints + 6)   # the held [tau; base wrench] of the last call
-        self.work = np.zeros(3)                   # [W, ∫|power| dt] (J) and 1.0 once thrust acted
+        self.work = np.zeros(4)   # [W, ∫|power| dt] (J), 1.0 once thrust acted, steps in chunk
         self.rows = 0                             # steps recorded (the saved rows are fewer)
+        self.chunk = 0                            # the first step of the chunk being run
         self.status = _int.OK
         self.interrupted = False
         self.error = ""                            # what a user callable raised, with its time
+
+    def cut(self) -> None:
+        """After an exception or Ctrl-C inside a chunk: count the steps it recorded."""
+        self.rows = max(self.rows, self.chunk + int(self.work[3]))
 
     def slot(self, g: int) -> int:
         """The buffer row of step ``g``."""
@@ -223,7 +228,9 @@ def simulate(system, state: State, duration: float = 10.0, dt: float = 1e-3,
         if not isinstance(err, KeyboardInterrupt) and not _interrupted(err):
             raise
         run.interrupted = True
+        run.cut()
     except Exception as err:
+        run.cut()
         t = run.time(run.rows)
         run.error = f"{type(err).__name__} raised at t = {t:.6g} s: {err}"
         _keep_with(err, trajectory(), t)
@@ -324,6 +331,7 @@ def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progres
     k = 0
     while k < n_steps:
         steps = min(span, n_steps - k)
+        run.chunk, run.work[3] = k, 0.0
         rows, status, x = advance(system, run, x, k, dt, steps, every, controller, profile, opts,
                                   method, rtol, atol)
         run.rows = k + rows
@@ -424,6 +432,11 @@ def _trajectory(system, run, controller, wfun, meta, tolerances) -> Trajectory:
     n, na = m.n_joints, m.n_arms
     rows = run.rows
     T = run.slot(rows - 1) + 1 if rows else 0
+    if rows and run.interrupted and (rows - 1) % run.every:
+        # Ctrl-C may land between a step's row writes and its count (the adaptive loop runs
+        # in Python): the last step's row is shared with the next one's, so keep the saved
+        # rows before it
+        T = (rows - 1) // run.every + 1
     steps = np.minimum(np.arange(T) * run.every, rows - 1)
     X, XD, FE = run.X[:T], run.XD[:T], run.FE[:T]
     pose = np.zeros((T, 4, 4))

@@ -247,8 +247,9 @@ def rk4_run(bodies, arms, system, x, g0, t0, dt, n_steps, tau, fb_extra, wtimes,
     The start of step ``g0 + k`` (``t0 + k dt``) is recorded in row
     :func:`saved_row` ``(g0 + k, save_every)`` of ``X`` (state), ``XD`` (its derivative),
     ``AO`` (payload acc), ``FE`` (EE wrenches), ``FB`` (base wrench) and ``WK`` (work so far).
-    ``work`` (3,) ``[W, W_abs, thrust]`` carries the run's accumulated work (J) and whether a
-    base wrench acted, in and out. Returns ``(steps recorded, status, x after the last good
+    ``work`` (4,) ``[W, W_abs, thrust, recorded]`` carries the run's accumulated work (J) and
+    whether a base wrench acted, in and out, and counts the steps recorded so far in this call
+    (so a run cut by an exception or Ctrl-C inside it knows its rows). Returns ``(steps recorded, status, x after the last good
     step)``.
     """
     W, W_abs, thrust = work[0], work[1], work[2] != 0.0
@@ -258,6 +259,7 @@ def rk4_run(bodies, arms, system, x, g0, t0, dt, n_steps, tau, fb_extra, wtimes,
             kd, project, proj_tol, fail_tol, allow_redundant)
         record_into(saved_row(g0 + k, save_every), x, k1, a_o, f_e, fb, W, W_abs, X, XD, AO, FE,
                     FB, WK)
+        work[3] = k + 1                                    # steps recorded, for a cut run
         if status != OK:
             work[0], work[1], work[2] = W, W_abs, 1.0 if thrust else 0.0
             return k + 1, status, x
@@ -301,6 +303,7 @@ def rk4_run_controlled(controller, every, bodies, arms, system, x, g0, t0, dt, n
         record_into(r, x, k1, a_o, f_e, f0, W, W_abs, X, XD, AO, FE, FB, WK)
         for i in range(n):
             TAU[r, i] = tau[i]
+        work[3] = k + 1                                    # steps recorded, for a cut run
         if status != OK:
             work[0], work[1], work[2] = W, W_abs, 1.0 if thrust else 0.0
             return k + 1, status, x
