@@ -168,10 +168,21 @@ def test_a_batch_of_one_state_may_be_given_as_plain_vectors(servicer):
                                   np.stack([state.qd] * 2), np.stack([tau] * 2))
 
 
-def test_a_fixed_base_ignores_the_base_wrench_even_when_it_is_not_finite():
+def test_a_fixed_base_ignores_base_inputs_even_when_they_are_not_finite():
     system = cd.examples.load("fixed_dual_arm")
     state = cd.close_chain(system, cd.State.at_rest(system))
     tau = np.linspace(-1.0, 1.0, system.n_joints)
     plain = cd.forward_dynamics(system, state, tau)
-    for wrench in (np.full(6, 5.0), np.full(6, np.nan)):
+    tree = cd.aba(system, state, tau)[1]
+    inverse = cd.inverse_dynamics(system, state, plain.qdd).tau
+    X, n = state.vector, system.n_joints
+    for wrench in (np.full(6, 5.0), np.full(6, np.nan)):      # one mechanism: the kernels'
         np.testing.assert_array_equal(cd.forward_dynamics(system, state, tau, wrench).qdd, plain.qdd)
+        batch = cd.forward_dynamics_batch(system, X[0:3], X[3:7], X[7:13], X[13:13 + n],
+                                          X[13 + n:], tau, wrench)
+        np.testing.assert_array_equal(batch.qdd[0], plain.qdd)
+        np.testing.assert_array_equal(cd.aba(system, state, tau, wrench)[1], tree)
+        np.testing.assert_array_equal(
+            cd.inverse_dynamics(system, state, plain.qdd, base_acc=wrench).tau, inverse)
+        np.testing.assert_array_equal(
+            cd.inverse_dynamics(system, state, plain.qdd, base_wrench=wrench).tau, inverse)

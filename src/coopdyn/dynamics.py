@@ -195,8 +195,6 @@ def forward_dynamics(system, state: State, tau, base_wrench=None, *,
     m = system.model
     tau = check_vector("tau", tau, m.n_joints, finite=False)
     fb = _ZERO6 if base_wrench is None else check_vector("base_wrench", base_wrench, 6, finite=False)
-    if m.fixed_base:                     # ignored, as documented: not even its NaNs
-        fb = _ZERO6
     extra = _NO_EXTRA
     if baumgarte is not None and m.has_payload:
         from coopdyn.algorithms.baumgarte import baumgarte_rhs  # compiled only when asked for

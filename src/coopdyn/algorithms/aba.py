@@ -15,8 +15,8 @@ import numpy as np
 
 from coopdyn._jit import jit
 from coopdyn.algorithms.cframe import (
-    base_motion_to_c, c_to_base_into, dot6, ee_wrench_to_c_into, joint_velocity_product_into,
-    tree_state,
+    base_input_finite, base_motion_to_c, c_to_base_into, dot6, ee_wrench_to_c_into,
+    joint_velocity_product_into, tree_state,
 )
 from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
 from coopdyn.spatial.inertia import rigid_bias_add_into, rigid_inertia_matrix_into
@@ -164,7 +164,7 @@ def aba_state(bodies, arms, system, x, tau, base_wrench, ee_f):
     ``finite`` is False (and the results zero) when an input holds NaN or inf.
     """
     n = bodies.shape[0]
-    if not (all_finite(x) and all_finite(tau) and all_finite(base_wrench)
+    if not (all_finite(x) and all_finite(tau) and base_input_finite(system, base_wrench)
             and all_finite(ee_f.reshape(-1))):
         return np.zeros(6), np.zeros(n), False
     ab, qdd = aba(bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n], base_rotation(x[3:7]),

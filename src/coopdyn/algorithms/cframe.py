@@ -20,7 +20,7 @@ import numpy as np
 from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.kinematics import world_frames
 from coopdyn.model.compiled import REVOLUTE
-from coopdyn.spatial.linalg3 import congruence3_into, zero_fill
+from coopdyn.spatial.linalg3 import all_finite, congruence3_into, zero_fill
 
 
 @jit_inline
@@ -88,6 +88,13 @@ def c_frame_into(bodies, system, Rb, pb, Rw, pw, S, mass, h, Ib):
         zero_fill(Ib[n])
     else:
         rotate_inertia_into(s.base_mass, s.base_h, s.base_Ibar, Rb, 0.0, 0.0, 0.0, h[n], Ib[n])
+
+
+@jit_inline
+def base_input_finite(system, v):
+    """True when the base input ``v`` (6,) (a base wrench or base acceleration) is finite, or
+    when a fixed base ignores it (its NaNs included)."""
+    return system[0].fixed_base or all_finite(v)
 
 
 @jit_inline

@@ -40,7 +40,7 @@ from coopdyn.algorithms.kinematics import base_rotation
 from coopdyn.algorithms.payload import (
     grasp_offsets_into, payload_bias, payload_pose, payload_twist, payload_world_inertia,
 )
-from coopdyn.algorithms.cframe import tree_state
+from coopdyn.algorithms.cframe import base_input_finite, tree_state
 from coopdyn.spatial.linalg3 import all_finite, zero_fill
 
 STATUS_OK = 0
@@ -242,10 +242,11 @@ def forward_state_into(bodies, arms, system, x, tau, base_wrench, rhs_extra, out
     """Forward dynamics of the state vector ``x`` (13 + 2n,) ``[p_b, quat_b, V_b, q, q̇]``.
 
     Writes the packed result of :func:`forward_layout` into ``out``; its last entry is the
-    status (``STATUS_NONFINITE`` when ``x``, ``tau`` or ``base_wrench`` hold NaN or inf).
+    status (``STATUS_NONFINITE`` when ``x``, ``tau`` or ``base_wrench`` hold NaN or inf; a fixed
+    base ignores ``base_wrench``).
     """
     n = bodies.shape[0]
-    if not (all_finite(x) and all_finite(tau) and all_finite(base_wrench)):
+    if not (all_finite(x) and all_finite(tau) and base_input_finite(system, base_wrench)):
         zero_fill(out)
         out[-1] = STATUS_NONFINITE
         return

@@ -24,8 +24,8 @@ import numpy as np
 
 from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.cframe import (
-    base_motion_to_c, c_to_base_into, dot6, ee_accelerations_c_into, ee_twists_c_into,
-    ee_wrench_to_c_into, tree_state,
+    base_input_finite, base_motion_to_c, c_to_base_into, dot6, ee_accelerations_c_into,
+    ee_twists_c_into, ee_wrench_to_c_into, tree_state,
 )
 from coopdyn.algorithms.constrained import STATUS_NONFINITE, payload_terms
 from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
@@ -239,7 +239,8 @@ def inverse_state_into(bodies, arms, system, x, qdd, base_acc, solve_base, base_
     The last entry is the status: 0, or ``STATUS_NONFINITE`` (3) for NaN or infinite inputs.
     """
     n = bodies.shape[0]
-    if not (all_finite(x) and all_finite(qdd) and all_finite(base_acc) and all_finite(base_wrench)
+    if not (all_finite(x) and all_finite(qdd) and base_input_finite(system, base_acc)
+            and base_input_finite(system, base_wrench)
             and all_finite(f_int.reshape(-1))):
         zero_fill(out)
         out[-1] = STATUS_NONFINITE
