@@ -35,7 +35,7 @@ def _child(kind: str, table: str) -> None:
     sys.path.insert(0, os.path.dirname(os.path.dirname(HERE)))
     import coopdyn as cd
     from benchmarks.systems import closed_state
-    from coopdyn.algorithms import constrained, inverse
+    from coopdyn.algorithms import constrained, forward, inverse
     from coopdyn.simulation import integrators
     from coopdyn.simulation.engine import pack_state
 
@@ -50,7 +50,7 @@ def _child(kind: str, table: str) -> None:
 
         @numba.njit
         def once(bodies, arms, sys_, x, tau, fb, extra, out):
-            constrained.forward_state_into(bodies, arms, sys_, x, tau, fb, extra, out)
+            forward.forward_state_into(bodies, arms, sys_, x, tau, fb, extra, out)
     elif kind == "inverse":
         args = (x, np.zeros(n), np.zeros(6), np.zeros(6), np.zeros((0, 6)),
                 np.empty(inverse.inverse_layout(n, n_arms)))

@@ -282,7 +282,7 @@ def test_entry_points_receive_only_checked_arrays():
     kernel as the checked float64 C array: lists, float32, read-only and strided inputs give
     exactly the result of the plain array, and the kernel's own dispatcher agrees."""
     from coopdyn._jit import Entry
-    from coopdyn.algorithms import constrained
+    from coopdyn.algorithms import constrained, forward
 
     s = cd.examples.load()
     st = cd.close_chain(s, cd.State.at_rest(s))
@@ -314,10 +314,10 @@ def test_entry_points_receive_only_checked_arrays():
     m = s.model
     args = (m.bodies, m.arms, m.system, st._buffer, tau, fb, np.zeros(0))
     outs = [np.empty(constrained.forward_layout(m.n_joints, m.n_arms)) for _ in range(3)]
-    entry = Entry(constrained.forward_state_into)
+    entry = Entry(forward.forward_state_into)
     entry.call(*args, outs[0])                       # binds the entry point
     entry.call(*args, outs[1])                       # and calls it
-    constrained.forward_state_into(*args, outs[2])   # through the dispatcher
+    forward.forward_state_into(*args, outs[2])       # through the dispatcher
     np.testing.assert_array_equal(outs[0], outs[1])
     np.testing.assert_array_equal(outs[1], outs[2])
     np.testing.assert_array_equal(outs[2], ref[0])

@@ -24,6 +24,7 @@ from coopdyn.algorithms import consistent as _cons
 from coopdyn.algorithms import constrained as _fd
 from coopdyn.algorithms import crba as _crba
 from coopdyn.algorithms import distribution as _dist
+from coopdyn.algorithms import forward as _forward
 from coopdyn.algorithms import inverse as _id
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import rnea as _rnea
@@ -154,7 +155,7 @@ def check_baumgarte(gains) -> tuple[float, float]:
 _ZERO6 = np.zeros(6)                     # never written: kernels take it as input only
 _NO_EXTRA = np.zeros(0)
 # the kernels, called past Numba's per-call typing: every argument is checked or built below
-_FORWARD = Entry(_fd.forward_state_into)
+_FORWARD = Entry(_forward.forward_state_into)
 # inputs: arrays these kernels only read, so read-only results pass without a copy (not FD's:
 # the simulation loop calls its kernel with writeable arrays, and it would compile twice)
 _INVERSE = Entry(_id.inverse_state_into, inputs=(4, 5, 7, 8))

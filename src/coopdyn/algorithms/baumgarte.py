@@ -13,9 +13,8 @@ import numpy as np
 
 from coopdyn._jit import jit
 from coopdyn.algorithms.cframe import ee_twists_c_into
-from coopdyn.algorithms.constrained import payload_terms
 from coopdyn.algorithms.kinematics import base_rotation
-from coopdyn.algorithms.payload import closure_errors_into
+from coopdyn.algorithms.payload import closure_errors_into, payload_terms
 from coopdyn.algorithms.cframe import tree_state
 
 

@@ -18,13 +18,13 @@ from coopdyn.algorithms.cframe import (
     c_to_base, c_to_base_into, ee_accelerations_c_into, ee_twists_c_into, tree_state,
 )
 from coopdyn.algorithms.closure import stacked_jacobian
-from coopdyn.algorithms.constrained import grasp_velocity_terms_into, payload_terms
+from coopdyn.algorithms.constrained import grasp_velocity_terms_into
 from coopdyn.algorithms.dense import (
     cholesky_solve, cholesky_solve_columns, least_norm_solve, matmul, matvec, matvec_t,
 )
 from coopdyn.algorithms.inverse import accumulate_composites, payload_wrench
 from coopdyn.algorithms.kinematics import base_rotation, base_twist_map_into
-from coopdyn.algorithms.payload import grasp_map_into
+from coopdyn.algorithms.payload import grasp_map_into, payload_terms
 from coopdyn.algorithms.rnea import accelerations_into, rnea_sweep, shifted_base_acceleration
 from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_matrix_into
 from coopdyn.spatial.linalg3 import matTvec3_into

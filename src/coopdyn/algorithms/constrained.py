@@ -1,4 +1,8 @@
-"""The closed-chain forward-dynamics step, in the paper's superposition (Eq. 19–22), O(n).
+"""The closed-chain forward-dynamics step per grasp, in the paper's superposition (Eq. 19–22), O(n).
+
+The general path (:mod:`coopdyn.algorithms.forward` chooses): every grasp's wrench is an
+unknown, the payload a free body. :mod:`coopdyn.algorithms.fused` is the fast path for the
+regular case; its propagators and correction are this module's.
 
 1. open chain (Eq. 22 with ``f_e = 0``): the ABA gives ``ν̇_open`` and the open-chain EE
    accelerations ``a_open = J ν̇_open + J̇ν``;
@@ -27,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit, jit_inline
+from coopdyn._jit import jit
 from coopdyn.algorithms.aba import (
     aba_inward, aba_outward, base_factor, base_response, true_base_acceleration_into,
 )
@@ -36,12 +40,8 @@ from coopdyn.algorithms.cframe import (
 )
 from coopdyn.algorithms.dense import back_substitute, forward_substitute, inverse3, spd_solve
 from coopdyn.algorithms.distribution import resultant
-from coopdyn.algorithms.kinematics import base_rotation
-from coopdyn.algorithms.payload import (
-    grasp_offsets_into, payload_bias, payload_pose, payload_twist, payload_world_inertia,
-)
-from coopdyn.algorithms.cframe import base_input_finite, tree_state
-from coopdyn.spatial.linalg3 import all_finite, zero_fill
+from coopdyn.algorithms.payload import payload_terms
+from coopdyn.spatial.linalg3 import zero_fill
 
 STATUS_OK = 0
 STATUS_SINGULAR_MASS = 1
@@ -51,8 +51,8 @@ STATUS_NONFINITE = 3  # NaN or infinite inputs
 
 
 @jit
-def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0, w):
-    """Add every arm's own block of ``Λ⁻¹`` to ``K`` (6m, 6m) and leave its base propagators in ``F0``.
+def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, A, F0, w):
+    """Every arm's own block of ``Λ⁻¹`` into ``A[j]`` (m, 6, 6), its base propagators into ``F0``.
 
     Row ``c`` of ``F0[j]`` (6, 6) is the ``c``-th unit world wrench at EE ``j`` (moments, then
     forces, about the EE origin) about ``O``, as it reaches the current body of arm ``j``; on
@@ -64,11 +64,11 @@ def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0, w):
         for a in range(6):
             for c in range(6):
                 F0[j, a, c] = 1.0 if a == c else 0.0     # [e_c; 0] and [d × e_c; e_c]
+                A[j, a, c] = 0.0
         d0, d1, d2 = ee_p[j, 0] - pb[0], ee_p[j, 1] - pb[1], ee_p[j, 2] - pb[2]
         F0[j, 3, 1], F0[j, 3, 2] = d2, -d1
         F0[j, 4, 0], F0[j, 4, 2] = -d2, d0
         F0[j, 5, 0], F0[j, 5, 1] = d1, -d0
-        o = 6 * j
         i = arms[j].last
         while i >= 0:
             inv = 1.0 / D[i]
@@ -80,13 +80,13 @@ def arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0, w):
             for a in range(6):
                 wa = w[i, a] * inv
                 for c in range(a, 6):
-                    K[o + a, o + c] += wa * w[i, c]
+                    A[j, a, c] += wa * w[i, c]
                 for k in range(6):
                     F0[j, a, k] -= wa * U[i, k]
             i = bodies[i].parent
-        for a in range(6):               # mirror the upper triangle of the diagonal block
+        for a in range(6):               # mirror the upper triangle
             for c in range(a + 1, 6):
-                K[o + c, o + a] = K[o + a, o + c]
+                A[j, c, a] = A[j, a, c]
 
 
 @jit
@@ -175,17 +175,6 @@ def grasp_velocity_terms_into(offsets, v_o, out):
 
 
 @jit
-def payload_terms(arms, system, ee_R, ee_p, ee_V):
-    """Payload quantities at one state: ``(R_o, p_o, offsets (m,3), I_o (3,3), v_o, b_o)``."""
-    R_o, p_o = payload_pose(arms, ee_R, ee_p)
-    offsets = np.empty((arms.shape[0], 3))
-    grasp_offsets_into(arms, R_o, offsets)
-    I_o = payload_world_inertia(system, R_o)
-    v_o = payload_twist(ee_V[0], ee_p[0], p_o)
-    return R_o, p_o, offsets, I_o, v_o, payload_bias(system, I_o, v_o[:3])
-
-
-@jit
 def constraint_correction(bodies, arms, system, S, U, D, L0, F0, w, f_e, dqdd, da):
     """``Δν̇ = −H⁻¹ Jᵀ f_e`` (Eq. 22, slip 5): the payload's reaction ``−f_e`` on the EEs.
 
@@ -238,29 +227,13 @@ def forward_layout(n, m):
 
 
 @jit
-def forward_state_into(bodies, arms, system, x, tau, base_wrench, rhs_extra, out):
-    """Forward dynamics of the state vector ``x`` (13 + 2n,) ``[p_b, quat_b, V_b, q, q̇]``.
-
-    Writes the packed result of :func:`forward_layout` into ``out``; its last entry is the
-    status (``STATUS_NONFINITE`` when ``x``, ``tau`` or ``base_wrench`` hold NaN or inf; a fixed
-    base ignores ``base_wrench``).
-    """
-    n = bodies.shape[0]
-    if not (all_finite(x) and all_finite(tau) and base_input_finite(system, base_wrench)):
-        zero_fill(out)
-        out[-1] = STATUS_NONFINITE
-        return
-    forward_into(bodies, arms, system, x[13:13 + n], x[13 + n:13 + 2 * n], base_rotation(x[3:7]),
-                 x[0:3], x[7:13], tau, base_wrench, rhs_extra, out)
-
-
-@jit_inline
-def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_extra, out):
-    """Forward dynamics of the closed chain (Eq. 19–22), packed into ``out`` (:func:`forward_layout`)."""
+def forward_into(bodies, arms, system, ee_R, ee_p, S, mass, h, Ib, v0, v, Rb, pb, qd, tau,
+                 base_wrench, rhs_extra, out):
+    """Forward dynamics of the closed chain (Eq. 19–22) from the tree's state
+    (:func:`~coopdyn.algorithms.cframe.tree_state`), packed into ``out`` (:func:`forward_layout`)."""
     n = bodies.shape[0]
     m = arms.shape[0]
     s = system[0]
-    Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(bodies, arms, system, q, qd, Rb, pb, Vb)
     IA = np.empty((n + 1, 6, 6))                 # entry n: the base
     pA = np.empty((n + 1, 6))
     c = np.empty((n, 6))
@@ -293,7 +266,12 @@ def forward_into(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, rhs_
         for k in range(6):
             rhs[6 * j + k] = acc[j, k]
     w = c                                        # c is free after the open chain: w_i rows
-    arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, K, F0, w)
+    A = np.empty((m, 6, 6))
+    arm_mobility_into(bodies, arms, pb, ee_p, S, U, D, A, F0, w)
+    for j in range(m):
+        for a_ in range(6):
+            for c_ in range(6):
+                K[6 * j + a_, 6 * j + c_] = A[j, a_, c_]
     if not s.fixed_base:
         base_coupling_into(L0, F0, K)
     ee_twists_c_into(arms, ee_p, pb, v, ee_V)

@@ -27,35 +27,14 @@ from coopdyn.algorithms.cframe import (
     base_input_finite, base_motion_to_c, c_to_base_into, dot6, ee_accelerations_c_into,
     ee_twists_c_into, ee_wrench_to_c_into, tree_state,
 )
-from coopdyn.algorithms.constrained import STATUS_NONFINITE, payload_terms
+from coopdyn.algorithms.constrained import STATUS_NONFINITE
 from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
 from coopdyn.algorithms.distribution import distribute_into
 from coopdyn.algorithms.kinematics import base_rotation
+from coopdyn.algorithms.payload import payload_acceleration_into, payload_terms, payload_wrench_into
 from coopdyn.algorithms.rnea import accelerations_into, rnea_sweep, shifted_base_acceleration
 from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_matrix_into
 from coopdyn.spatial.linalg3 import all_finite, zero_fill
-
-
-@jit
-def payload_acceleration_into(ee_acc0, ee_V0, ee_p0, p_o, a):
-    """Payload ``[ω̇; a_com]`` (6,) carried rigidly by arm 0's EE (classical acceleration of the COM)."""
-    w = ee_V0[:3]
-    wd = ee_acc0[:3]
-    d0, d1, d2 = p_o[0] - ee_p0[0], p_o[1] - ee_p0[1], p_o[2] - ee_p0[2]
-    x0, x1, x2 = w[1] * d2 - w[2] * d1, w[2] * d0 - w[0] * d2, w[0] * d1 - w[1] * d0   # ω × d
-    for k in range(3):
-        a[k] = ee_acc0[k]
-    a[3] = ee_acc0[3] + wd[1] * d2 - wd[2] * d1 + w[1] * x2 - w[2] * x1
-    a[4] = ee_acc0[4] + wd[2] * d0 - wd[0] * d2 + w[2] * x0 - w[0] * x2
-    a[5] = ee_acc0[5] + wd[0] * d1 - wd[1] * d0 + w[0] * x1 - w[1] * x0
-
-
-@jit
-def payload_wrench_into(system, I_o, a_o, b_o, f):
-    """``f_o = M_o a_o + b_o`` (6,), Eq. 17, world frame at the COM, into ``f``."""
-    for k in range(3):
-        f[k] = b_o[k] + I_o[k, 0] * a_o[0] + I_o[k, 1] * a_o[1] + I_o[k, 2] * a_o[2]
-        f[3 + k] = b_o[3 + k] + system[0].payload_mass * a_o[3 + k]
 
 
 @jit

@@ -117,6 +117,39 @@ def payload_bias(system, I_world, omega):
 
 
 @jit
+def payload_terms(arms, system, ee_R, ee_p, ee_V):
+    """Payload quantities at one state: ``(R_o, p_o, offsets (m,3), I_o (3,3), v_o, b_o)``."""
+    R_o, p_o = payload_pose(arms, ee_R, ee_p)
+    offsets = np.empty((arms.shape[0], 3))
+    grasp_offsets_into(arms, R_o, offsets)
+    I_o = payload_world_inertia(system, R_o)
+    v_o = payload_twist(ee_V[0], ee_p[0], p_o)
+    return R_o, p_o, offsets, I_o, v_o, payload_bias(system, I_o, v_o[:3])
+
+
+@jit
+def payload_acceleration_into(ee_acc0, ee_V0, ee_p0, p_o, a):
+    """Payload ``[ω̇; a_com]`` (6,) carried rigidly by arm 0's EE (classical acceleration of the COM)."""
+    w = ee_V0[:3]
+    wd = ee_acc0[:3]
+    d0, d1, d2 = p_o[0] - ee_p0[0], p_o[1] - ee_p0[1], p_o[2] - ee_p0[2]
+    x0, x1, x2 = w[1] * d2 - w[2] * d1, w[2] * d0 - w[0] * d2, w[0] * d1 - w[1] * d0   # ω × d
+    for k in range(3):
+        a[k] = ee_acc0[k]
+    a[3] = ee_acc0[3] + wd[1] * d2 - wd[2] * d1 + w[1] * x2 - w[2] * x1
+    a[4] = ee_acc0[4] + wd[2] * d0 - wd[0] * d2 + w[2] * x0 - w[0] * x2
+    a[5] = ee_acc0[5] + wd[0] * d1 - wd[1] * d0 + w[0] * x1 - w[1] * x0
+
+
+@jit
+def payload_wrench_into(system, I_o, a_o, b_o, f):
+    """``f_o = M_o a_o + b_o`` (6,), Eq. 17, world frame at the COM, into ``f``."""
+    for k in range(3):
+        f[k] = b_o[k] + I_o[k, 0] * a_o[0] + I_o[k, 1] * a_o[1] + I_o[k, 2] * a_o[2]
+        f[3 + k] = b_o[3 + k] + system[0].payload_mass * a_o[3 + k]
+
+
+@jit
 def payload_mass_matrix(system, I_world):
     """``M_o = diag(I_world, m 1)`` (6, 6) of Eq. 17, world frame, about the COM."""
     M = np.zeros((6, 6))

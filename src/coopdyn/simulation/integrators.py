@@ -17,8 +17,9 @@ import numpy as np
 from coopdyn._jit import jit, jit_inline, jit_uncached
 from coopdyn.algorithms.baumgarte import baumgarte_rhs
 from coopdyn.algorithms.constrained import (
-    STATUS_NONFINITE, STATUS_OK, STATUS_REDUNDANT, forward_layout, forward_state_into,
+    STATUS_NONFINITE, STATUS_OK, STATUS_REDUNDANT, forward_layout,
 )
+from coopdyn.algorithms.forward import forward_state_into
 from coopdyn.algorithms.kinematics import base_rotation
 from coopdyn.simulation.profile import HOLD, profile_add_into
 from coopdyn.spatial.linalg3 import all_finite

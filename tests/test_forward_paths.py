@@ -1,0 +1,101 @@
+"""The two closed-chain forward-dynamics steps agree: the payload fused to arm 0
+(:mod:`coopdyn.algorithms.fused`, the fast path) and the per-grasp superposition
+(:mod:`coopdyn.algorithms.constrained`, the general path), at every state: closed or not,
+rates consistent with the closure or not, in every base mode."""
+
+import numpy as np
+import pytest
+
+import coopdyn as cd
+from coopdyn.algorithms import constrained, forward
+from tests.systems import CONFIGS, assert_rel, make_case, planar_pair_case, random_description
+
+
+def _both_paths(system, state_vector, tau, base_wrench):
+    """``(fused, per_grasp)`` packed outputs: a zero Baumgarte term (6m,) selects the per-grasp step."""
+    m = system.model
+    outs = []
+    for extra in (np.zeros(0), np.zeros(6 * m.n_arms)):
+        out = np.empty(constrained.forward_layout(m.n_joints, m.n_arms))
+        forward.forward_state_into(m.bodies, m.arms, m.system, state_vector, tau, base_wrench,
+                                   extra, out)
+        outs.append(out)
+    return outs
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("config", CONFIGS,
+                         ids=[f"{'x'.join(map(str, c[0]))}-{c[1]}-p{c[2]}" for c in CONFIGS])
+def test_fused_and_per_grasp_steps_agree_off_the_closure(seed, config):
+    joints, base, prismatic = config
+    rng = np.random.default_rng(3000 + seed)
+    desc = random_description(rng, joints, base=base, prismatic=prismatic, gravity=True)
+    case = make_case(rng, desc)
+    system = case.system
+    n = system.n_joints
+    fixed = system.fixed_base
+    # off the closure (joints moved), with rates that ignore it
+    x = case.state.vector.copy()
+    x[13:13 + n] += rng.normal(size=n) * 0.05
+    x[13 + n:] = rng.normal(size=n)
+    if not fixed:
+        x[7:13] = rng.normal(size=6) * 0.3
+    tau = rng.normal(size=n) * 5.0
+    fb = rng.normal(size=6) * 20.0
+    fused, per_grasp = _both_paths(system, x, tau, fb)
+    assert fused[-1] == per_grasp[-1]
+    if fused[-1] == constrained.STATUS_OK:
+        assert_rel(fused[:-1], per_grasp[:-1], rtol=1e-10, what="packed FD, fused vs per grasp")
+    else:                                # over-constrained: the fused step hands over
+        assert fused[-1] == constrained.STATUS_REDUNDANT
+        assert_rel(fused, per_grasp, rtol=1e-12, what="the per-grasp step's own answer")
+
+
+def test_the_public_call_takes_either_path_to_the_same_result():
+    """forward_dynamics: without Baumgarte gains the fast path, with zero gains the general
+    one; the results agree, at the embedded servicer's closed state."""
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    rng = np.random.default_rng(1)
+    state = cd.project_velocity(system, state.replace(qd=rng.normal(size=system.n_joints) * 0.3))
+    tau = rng.normal(size=system.n_joints) * 10.0
+    fast = cd.forward_dynamics(system, state, tau)
+    general = cd.forward_dynamics(system, state, tau, baumgarte=(0.0, 0.0))
+    for a, b in zip(fast, general):
+        assert_rel(a, b, rtol=1e-11)
+    assert fast.regular and general.regular
+
+
+def test_over_constrained_grasps_fall_back_to_the_least_norm_wrenches():
+    """The fused matrix is singular for two planar 3R arms: the per-grasp step answers, with its
+    least-norm wrenches, as when it is asked for (to rounding: the restored inertia of arm 0's
+    last body is recomputed, and may contract differently)."""
+    case = planar_pair_case()
+    rng = np.random.default_rng(12)
+    tau = rng.normal(size=6)
+    fused, per_grasp = _both_paths(case.system, case.state.vector.copy(), tau, np.zeros(6))
+    assert fused[-1] == per_grasp[-1] == constrained.STATUS_REDUNDANT
+    assert_rel(fused, per_grasp, rtol=1e-12)
+
+
+def test_a_single_arm_carries_its_payload():
+    """m = 1: no multipliers; the EE wrench is the payload's Newton–Euler wrench."""
+    rng = np.random.default_rng(13)
+    case = make_case(rng, random_description(rng, [6], gravity=True))
+    tau = rng.normal(size=6)
+    fused, per_grasp = _both_paths(case.system, case.state.vector.copy(), tau, np.zeros(6))
+    assert_rel(fused[:-1], per_grasp[:-1], rtol=1e-11, what="single arm")
+
+
+def test_the_off_closure_cases_mostly_take_the_fast_path():
+    """Guard for the test above: most of its systems are regular, so the fused step is what
+    it compares (the arms of 1 and 2 joints over-constrain their grasps)."""
+    regular = 0
+    for seed in range(3):
+        for joints, base, prismatic in CONFIGS:
+            rng = np.random.default_rng(3000 + seed)
+            case = make_case(rng, random_description(rng, joints, base=base,
+                                                     prismatic=prismatic, gravity=True))
+            fd = cd.forward_dynamics(case.system, case.state, np.zeros(case.system.n_joints))
+            regular += fd.regular
+    assert regular >= 2 * len(CONFIGS)
