@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from coopdyn._jit import jit
+from coopdyn._jit import jit, jit_inline
 from coopdyn.algorithms.cframe import (
     base_input_finite, base_motion_to_c, c_to_base_into, dot6, ee_wrench_to_c_into,
     joint_velocity_product_into, tree_state,
@@ -110,6 +110,32 @@ def aba_outward(bodies, S, c, U, D, u, a0, a, qdd):
         qdd[i] = (u[i] - dot6(U[i], a[i])) / D[i]
         for k in range(6):
             a[i, k] += S[i, k] * qdd[i]
+
+
+@jit_inline
+def open_chain(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, base_wrench, Rb, pb, ee_p,
+               no_wrenches, qdd):
+    """Passes 1–3 without EE wrenches (``no_wrenches`` a (0, 6) array), ``q̈`` into ``qdd`` (n,);
+    base_wrench (6,) in the base frame. Returns ``(ok, a0, a, c, U, D, u, L0)``: the shifted base
+    acceleration (6,) and link accelerations (n, 6) in ``C`` and the factors the closed-chain
+    steps reuse; ``ok`` is False (the rest undefined) when the base's articulated inertia is
+    singular."""
+    n = bodies.shape[0]
+    IA = np.empty((n + 1, 6, 6))                 # entry n: the base
+    pA = np.empty((n + 1, 6))
+    c = np.empty((n, 6))
+    U = np.empty((n, 6))
+    a = np.empty((n, 6))
+    D = np.empty(n)
+    u = np.empty(n)
+    L0 = np.zeros((6, 6))
+    aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
+               base_motion_to_c(Rb, base_wrench), ee_p, pb, no_wrenches, IA, pA, c, U, D, u)
+    ok = base_factor(system, IA[n], L0)
+    a0 = base_response(system, L0, pA[n])
+    if ok:
+        aba_outward(bodies, S, c, U, D, u, a0, a, qdd)
+    return ok, a0, a, c, U, D, u, L0
 
 
 @jit

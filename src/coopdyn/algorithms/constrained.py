@@ -32,12 +32,8 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
-from coopdyn.algorithms.aba import (
-    aba_inward, aba_outward, base_factor, base_response, true_base_acceleration_into,
-)
-from coopdyn.algorithms.cframe import (
-    base_motion_to_c, dot6, ee_accelerations_c_into, ee_twists_c_into,
-)
+from coopdyn.algorithms.aba import open_chain, true_base_acceleration_into
+from coopdyn.algorithms.cframe import dot6, ee_accelerations_c_into, ee_twists_c_into
 from coopdyn.algorithms.dense import back_substitute, forward_substitute, inverse3, spd_solve
 from coopdyn.algorithms.distribution import resultant
 from coopdyn.algorithms.payload import payload_terms
@@ -234,14 +230,6 @@ def forward_into(bodies, arms, system, ee_R, ee_p, S, mass, h, Ib, v0, v, Rb, pb
     n = bodies.shape[0]
     m = arms.shape[0]
     s = system[0]
-    IA = np.empty((n + 1, 6, 6))                 # entry n: the base
-    pA = np.empty((n + 1, 6))
-    c = np.empty((n, 6))
-    U = np.empty((n, 6))
-    a = np.empty((n, 6))
-    D = np.empty(n)
-    u = np.empty(n)
-    L0 = np.zeros((6, 6))
     K = np.zeros((6 * m, 6 * m))
     rhs = np.empty(6 * m)
     acc = np.empty((m, 6))
@@ -249,13 +237,11 @@ def forward_into(bodies, arms, system, ee_R, ee_p, S, mass, h, Ib, v0, v, Rb, pb
     F0 = np.empty((m, 6, 6))
     zero_fill(out)
     # 1. open chain (acc[:0]: no EE wrenches)
-    aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
-               base_motion_to_c(Rb, base_wrench), ee_p, pb, acc[:0], IA, pA, c, U, D, u)
-    if not base_factor(system, IA[n], L0):
+    ok, a0, a, c, U, D, u, L0 = open_chain(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
+                                           base_wrench, Rb, pb, ee_p, acc[:0], out[6:6 + n])
+    if not ok:
         out[-1] = STATUS_SINGULAR_MASS
         return
-    a0 = base_response(system, L0, pA[n])
-    aba_outward(bodies, S, c, U, D, u, a0, a, out[6:6 + n])
     if not s.has_payload:
         true_base_acceleration_into(system, Rb, a0, out[:6])
         out[-1] = STATUS_OK

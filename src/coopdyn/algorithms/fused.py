@@ -29,12 +29,8 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit, jit_inline
-from coopdyn.algorithms.aba import (
-    aba_inward, aba_outward, base_factor, base_response, true_base_acceleration_into,
-)
-from coopdyn.algorithms.cframe import (
-    base_motion_to_c, ee_accelerations_c_into, ee_twists_c_into, rotate_inertia_into,
-)
+from coopdyn.algorithms.aba import open_chain, true_base_acceleration_into
+from coopdyn.algorithms.cframe import ee_accelerations_c_into, ee_twists_c_into, rotate_inertia_into
 from coopdyn.algorithms.constrained import (
     STATUS_OK, arm_mobility_into, base_coupling_into, constraint_correction,
 )
@@ -199,23 +195,13 @@ def fused_into(bodies, arms, system, Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v, 
     ee_twists_c_into(arms, ee_p, pb, v, ee_V)
     R_o, p_o, offsets, I_o, v_o, b_o = payload_terms(arms, system, ee_R, ee_p, ee_V)
     fuse_payload_into(arms, system, I_o, p_o, pb, mass, h, Ib)
-    IA = np.empty((n + 1, 6, 6))                 # entry n: the base
-    pA = np.empty((n + 1, 6))
-    c = np.empty((n, 6))
-    U = np.empty((n, 6))
-    a = np.empty((n, 6))
-    D = np.empty(n)
-    u = np.empty(n)
-    L0 = np.zeros((6, 6))
     acc = np.empty((m, 6))
-    # 1. open chain, arm 0 carrying the payload
-    aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
-               base_motion_to_c(Rb, base_wrench), ee_p, pb, acc[:0], IA, pA, c, U, D, u)
-    if not base_factor(system, IA[n], L0):
+    # 1. open chain, arm 0 carrying the payload (acc[:0]: no EE wrenches)
+    ok, a0, a, c, U, D, u, L0 = open_chain(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
+                                           base_wrench, Rb, pb, ee_p, acc[:0], out[6:6 + n])
+    if not ok:
         unfuse_payload_into(bodies, arms, pb, Rw, pw, mass, h, Ib)
         return False
-    a0 = base_response(system, L0, pA[n])
-    aba_outward(bodies, S, c, U, D, u, a0, a, out[6:6 + n])
     ee_accelerations_c_into(arms, ee_p, pb, v, a, s.gravity, acc)
     f_e = out[12 + n:12 + n + 6 * m].reshape(m, 6)
     for k in range(6):
