@@ -416,3 +416,52 @@ def test_an_exception_inside_a_compiled_chunk_keeps_every_step_it_recorded(save_
     steps = np.rint(tr.t / 1e-3).astype(int)
     assert steps[-1] == 123 and np.all(np.diff(steps[:-1]) == save_every)
     np.testing.assert_array_equal(tr.q, reference.q[steps])
+
+
+# -- 5. a run that has broken down stops at the next check, not at its end or its fault ------
+@pytest.mark.parametrize("save_every", [1, 4])
+def test_a_broken_down_run_stops_at_the_next_check(monkeypatch, save_every):
+    """The servicer kicked by 300 N·m at t = 0.1 s, dt = 10 ms: its momentum drifts from
+    t ≈ 0.4 s, and the closure fails at 0.61 s. Checked every 5 steps, the run stops a few
+    steps after the breakdown; never checked (CHUNK beyond the run), it goes on to the fault.
+    Both keep the same rows."""
+    system, state = _moving(seed=2)
+    n = system.n_joints
+
+    def run(chunk):
+        calls = []
+
+        def kick(t, s):
+            calls.append(t)
+            return np.full(n, 300.0 if t >= 0.1 else 0.0), None
+
+        monkeypatch.setattr(engine, "CHUNK", chunk)
+        return cd.simulate(system, state, duration=2.0, dt=1e-2, controller=kick,
+                           save_every=save_every), len(calls)
+
+    late, late_calls = run(10 ** 9)
+    early, early_calls = run(5)
+    assert late.status == early.status == "diverged"
+    assert "the run went on to" in late.message and "went on" not in early.message
+    assert early.message == late.message.split("; the run went on to")[0]
+    np.testing.assert_array_equal(early.t, late.t)
+    np.testing.assert_array_equal(early.q, late.q)
+    # the diagnostics, computed chunk by chunk, agree to rounding (fastmath: the rows' alignment)
+    np.testing.assert_allclose(early.kinetic_energy, late.kinetic_energy, rtol=1e-12)
+    kept = round(late.t[-1] / 1e-2)
+    assert early_calls <= kept + 1 + 5 + save_every + 1 < late_calls
+
+
+def test_an_accurate_long_run_is_checked_without_effect(monkeypatch):
+    """Checks every 7 steps leave an accurate run whole: the states equal an unchecked run's,
+    the diagnostics (computed chunk by chunk) to rounding."""
+    system, state = _moving()
+    monkeypatch.setattr(engine, "CHUNK", 7)
+    checked = cd.simulate(system, state, duration=0.2, dt=1e-3)
+    monkeypatch.setattr(engine, "CHUNK", 10 ** 9)
+    unchecked = cd.simulate(system, state, duration=0.2, dt=1e-3)
+    assert checked.ok and len(checked) == len(unchecked) == 201
+    np.testing.assert_array_equal(checked.q, unchecked.q)
+    for a, b in ((checked.momentum, unchecked.momentum), (checked.kinetic_energy,
+                 unchecked.kinetic_energy), (checked.payload_pose, unchecked.payload_pose)):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15)

@@ -1,4 +1,7 @@
-"""Did the integration stay accurate? The momentum and energy-balance tests, after the run.
+"""Did the integration stay accurate? The momentum and energy-balance tests.
+
+The engine applies them to the rows so far every ``CHUNK`` steps, so a run that has broken
+down stops there, and to the whole trajectory at the end, where it is cut.
 
 With no external wrench (free-floating, no thrust, no gravity) the total momentum is
 conserved (Eq. 5–6), so its drift measures the integration error directly. A step too

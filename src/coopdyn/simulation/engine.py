@@ -102,6 +102,7 @@ class _Run:
                 self.FB = np.empty((rows, 6))
                 self.TAU = np.zeros((rows, m.n_joints))
                 self.WK = np.zeros((rows, 2))      # work done up to each row [W, ∫|power|], J
+                self.diagnostics = _RowDiagnostics(rows, na)
         except MemoryError:
             problem = "more than can be allocated"
         if problem is not None:
@@ -115,7 +116,23 @@ class _Run:
         self.chunk = 0                            # the first step of the chunk being run
         self.status = _int.OK
         self.interrupted = False
+        self.diverging = False                     # stopped early: the checks found a breakdown
         self.error = ""                            # what a user callable raised, with its time
+
+    def final_rows(self) -> int:
+        """The saved rows no later step can overwrite: those up to the last step recorded."""
+        return (self.rows - 1) // self.every + 1 if self.rows else 0
+
+    def diagnose(self, system, T: int) -> None:
+        """Fill the diagnostics of the saved rows up to ``T`` (exclusive) not yet done."""
+        d = self.diagnostics
+        a = d.done
+        if T > a:
+            m = system.model
+            row_diagnostics(m.bodies, m.arms, m.system, self.X[a:T], self.FE[a:T], d.pose[a:T],
+                            d.twist[a:T], d.P[a:T], d.KE[a:T], d.PE[a:T], d.closure[a:T],
+                            d.internal[a:T])
+            d.done = T
 
     def cut(self) -> None:
         """After an exception or Ctrl-C inside a chunk: count the steps it recorded."""
@@ -128,6 +145,22 @@ class _Run:
     def time(self, g: int) -> float:
         """The time of step ``g`` (s): ``g dt``, and exactly ``duration`` at the end."""
         return self.duration if g == self.n_steps else g * self.dt
+
+
+class _RowDiagnostics:
+    """Per saved row (internal): payload pose (4, 4) and twist (6,), momentum (6,), kinetic and
+    potential energy (J), closure errors and internal wrenches (m, 6); ``done`` rows filled,
+    chunk by chunk, so the accuracy checks can stop a run that has broken down."""
+
+    def __init__(self, rows: int, n_arms: int):
+        self.pose = np.zeros((rows, 4, 4))
+        self.twist = np.zeros((rows, 6))
+        self.P = np.zeros((rows, 6))
+        self.KE = np.zeros(rows)
+        self.PE = np.zeros(rows)
+        self.closure = np.zeros((rows, n_arms, 6))
+        self.internal = np.zeros((rows, n_arms, 6))
+        self.done = 0
 
 
 def _too_large(size: int) -> str | None:
@@ -183,7 +216,8 @@ def simulate(system, state: State, duration: float = 10.0, dt: float = 1e-3,
     stops the run: the returned trajectory then has ``status`` set and a one-line ``message``,
     and ends at the last good state. A run whose energy balance breaks (or, free-floating
     without gravity, whose momentum drifts: :mod:`coopdyn.simulation.divergence`) is cut at its
-    last accurate row with status ``"diverged"``. Ctrl-C
+    last accurate row with status ``"diverged"``; the checks also run on the rows so far
+    every ``CHUNK`` (250) steps, so such a run stops soon after it broke down. Ctrl-C
     returns what was computed with ``status == "interrupted"``. An exception raised by the
     controller or a ``base_wrench`` callable propagates unchanged, with the trajectory up to the
     call that raised it as its ``trajectory`` attribute (status ``"error"``).
@@ -220,8 +254,8 @@ def simulate(system, state: State, duration: float = 10.0, dt: float = 1e-3,
 
     try:
         x = _loop(system, run, x0, dt, n_steps, every, controller, profile, opts, progress,
-                  method, rtol, atol)
-        if run.status == _int.OK:
+                  method, rtol, atol, tolerances)
+        if run.status == _int.OK and not run.diverging:
             _final_row(system, run, x, controller, profile, opts, on_schedule=n_steps % every == 0)
     except (KeyboardInterrupt, SystemError) as err:
         # Ctrl-C that lands while a kernel runs surfaces as a SystemError caused by it
@@ -320,15 +354,17 @@ def _command(controller, t, x, n, wfun, fixed):
 
 
 def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progress, method,
-          rtol, atol):
+          rtol, atol, tolerances):
     """Chunks of whole control periods: a Python controller is called once per period with
-    the steps compiled in between; a compiled one runs inside the compiled loop."""
+    the steps compiled in between; a compiled one runs inside the compiled loop. Every
+    ``CHUNK`` steps the rows so far are checked (:func:`_broken_down`): a run that has broken
+    down stops there, not at its end or its fault."""
     inside = is_compiled(controller) and method == "rk4" and profile[3] is None
     if inside:                                                      # outputs checked once, here
         _command(controller, 0.0, x, system.model.n_joints, None, system.model.fixed_base)
     span = every * max(1, CHUNK // every) if inside else every
     advance = _compiled_chunk if inside else _held_chunk
-    k = 0
+    k = checked = 0
     while k < n_steps:
         steps = min(span, n_steps - k)
         run.chunk, run.work[3] = k, 0.0
@@ -339,9 +375,28 @@ def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progres
             run.status = status
             return x
         k += steps
+        if k - checked >= CHUNK and k < n_steps:
+            checked = k
+            if _broken_down(system, run, tolerances):
+                run.diverging = True
+                return x
         if progress is not None:
             progress(k / n_steps)
     return x
+
+
+def _broken_down(system, run, tolerances) -> bool:
+    """True when the final rows so far fail the momentum or energy-balance check of
+    :func:`_cut` (which then cuts the trajectory and writes the message)."""
+    T = run.final_rows()
+    run.diagnose(system, T)
+    d = run.diagnostics
+    thrust = run.work[2] != 0.0                           # so far: the rows so far had none
+    if _div.conserves_momentum(system, thrust) and _div.first_drifting_row(
+            system, d.P[:T], d.KE[:T], tolerances["drift"]) is not None:
+        return True
+    return _div.first_unbalanced_row(d.KE[:T], d.PE[:T], run.WK[:T, 0], run.WK[:T, 1],
+                                     tolerances["energy"]) is not None
 
 
 def _held_chunk(system, run, x, k, dt, steps, every, controller, profile, opts, method, rtol,
@@ -429,7 +484,7 @@ def _fault_message(run, controller, wfun, failure_tol) -> str:
 
 def _trajectory(system, run, controller, wfun, meta, tolerances) -> Trajectory:
     m = system.model
-    n, na = m.n_joints, m.n_arms
+    n = m.n_joints
     rows = run.rows
     T = run.slot(rows - 1) + 1 if rows else 0
     if rows and run.interrupted and (rows - 1) % run.every:
@@ -439,14 +494,10 @@ def _trajectory(system, run, controller, wfun, meta, tolerances) -> Trajectory:
         T = (rows - 1) // run.every + 1
     steps = np.minimum(np.arange(T) * run.every, rows - 1)
     X, XD, FE = run.X[:T], run.XD[:T], run.FE[:T]
-    pose = np.zeros((T, 4, 4))
-    twist = np.zeros((T, 6))
-    P = np.zeros((T, 6))
-    KE = np.zeros(T)
-    PE = np.zeros(T)
-    closure = np.zeros((T, na, 6))
-    internal = np.zeros((T, na, 6))
-    row_diagnostics(m.bodies, m.arms, m.system, X, FE, pose, twist, P, KE, PE, closure, internal)
+    run.diagnose(system, T)
+    d = run.diagnostics
+    pose, twist, P, KE, PE = d.pose[:T], d.twist[:T], d.P[:T], d.KE[:T], d.PE[:T]
+    closure, internal = d.closure[:T], d.internal[:T]
     t = steps * run.dt
     if rows == run.n_steps + 1:
         t[-1] = run.duration                      # not n_steps * dt, which may miss it by an ulp
