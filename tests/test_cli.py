@@ -196,6 +196,8 @@ def test_summary_json_has_the_table_numbers(default_run):
         assert metrics[key]["peak"] == pytest.approx(result.summary.row(key).peak)
     assert metrics["squeeze.left"]["final"] == pytest.approx(20.0, rel=1e-6)
     assert metrics["linear_momentum_drift"]["peak"] < 1e-9
+    energy = metrics["energy_balance_error"]
+    assert energy["unit"] == "J" and 0.0 <= energy["peak"] < 1e-6      # an accurate run
     assert metrics["base_position_drift"]["peak"] > 0.0            # the base reacted
 
 

@@ -57,10 +57,10 @@ def balance(monkeypatch):
     seen = {}
     cut = engine._cut
 
-    def spy(system, traj, potential, work, thrust, tolerances):
-        seen.update(T=traj.kinetic_energy, V=potential, W=work[:, 0].copy(),
-                    W_abs=work[:, 1].copy(), thrust=thrust)
-        return cut(system, traj, potential, work, thrust, tolerances)
+    def spy(system, traj, work_abs, thrust, tolerances):
+        seen.update(T=traj.kinetic_energy, V=traj.potential_energy, W=traj.work,
+                    W_abs=work_abs.copy(), thrust=thrust)
+        return cut(system, traj, work_abs, thrust, tolerances)
     monkeypatch.setattr(engine, "_cut", spy)
     return seen
 

@@ -161,6 +161,16 @@ def _squeeze_rows(system, traj) -> list[Row]:
             for j, arm in enumerate(system.arm_names)]
 
 
+def _energy_row(traj) -> Row:
+    """The energy balance: ``|E − E₀|`` of kinetic + potential − work, the accuracy check of
+    every base mode (:mod:`coopdyn.simulation.divergence`)."""
+    error = traj.energy_balance_error()
+    scale = float(np.nanmax(np.abs(traj.kinetic_energy), initial=0.0))
+    relative = float(np.nanmax(error, initial=0.0)) / scale if scale > 0.0 else 0.0
+    return Row("energy_balance_error", "energy balance error", *_final_peak(error), "J",
+               f"kinetic + potential − work; {relative:.1g} of peak kinetic")
+
+
 def _closure_row(traj) -> Row:
     return Row("closure_error", "closure error", *_final_peak(traj.closure_error_norm()),
                "m, rad", "largest over arms")
@@ -175,6 +185,7 @@ def summarize(scenario, traj: cd.Trajectory) -> Summary:
     if not system.fixed_base:
         rows += _base_rows(traj)
     rows += _momentum_rows(system, traj, scenario.base_mode)
+    rows.append(_energy_row(traj))
     if system.has_payload and system.n_arms > 1:
         rows.append(_closure_row(traj))
     rows += _torque_rows(system, traj)

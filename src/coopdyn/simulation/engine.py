@@ -91,7 +91,7 @@ class _Run:
         self.every, self.n_steps, self.dt, self.duration = save_every, n_steps, dt, duration
         rows = self.slot(n_steps) + 1
         # the buffers below, the diagnostics of the saved rows, and the Trajectory's own copies
-        per_row = 8 * ((2 * nx + 6 + 6 * na + 6 + n + 2) + (47 + 12 * na) + (77 + 4 * n + 18 * na))
+        per_row = 8 * ((2 * nx + 6 + 6 * na + 6 + n + 2) + (47 + 12 * na) + (79 + 4 * n + 18 * na))
         problem = _too_large(rows * per_row)
         try:
             if problem is None:
@@ -523,17 +523,17 @@ def _trajectory(system, run, controller, wfun, meta, tolerances) -> Trajectory:
         kinetic_energy=KE, closure_error=closure, tau=run.TAU[:T],
         base_wrench=run.FB[:T] if not m.fixed_base else np.zeros((T, 6)),
         ee_wrenches=FE, internal_wrenches=internal, payload_reference=reference,
-        status=status, message=message, meta=meta)
-    return _cut(system, traj, PE, run.WK[:T], run.work[2] != 0.0, tolerances)
+        potential_energy=PE, work=run.WK[:T, 0], status=status, message=message, meta=meta)
+    return _cut(system, traj, run.WK[:T, 1], run.work[2] != 0.0, tolerances)
 
 
-def _cut(system, traj: Trajectory, potential: np.ndarray, work: np.ndarray, thrust: bool,
+def _cut(system, traj: Trajectory, work_abs: np.ndarray, thrust: bool,
          tolerances: dict) -> Trajectory:
     """``traj`` up to its last accurate row (:mod:`coopdyn.simulation.divergence`): the first
     row where the momentum should be conserved and is not, where the energy balance
-    ``T + V − W`` breaks (``potential`` V (rows,) J, ``work`` (rows, 2) ``[W, ∫|power|]`` J), or,
-    with projection off, where the closure error exceeds ``failure_tol``. A later fault is
-    kept in the message."""
+    ``T + V − W`` breaks (``work_abs`` (rows,) ``∫|power| dt``, J, its scale), or, with
+    projection off, where the closure error exceeds ``failure_tol``. A later fault is kept in
+    the message."""
     if not len(traj):
         return traj
     found = []                                  # (row, which)
@@ -542,8 +542,8 @@ def _cut(system, traj: Trajectory, potential: np.ndarray, work: np.ndarray, thru
                                     tolerances["drift"])
         if k is not None:
             found.append((k, 0))
-    k = _div.first_unbalanced_row(traj.kinetic_energy, potential, work[:, 0], work[:, 1],
-                                  tolerances["energy"])
+    k = _div.first_unbalanced_row(traj.kinetic_energy, traj.potential_energy, traj.work,
+                                  work_abs, tolerances["energy"])
     if k is not None:
         found.append((k, 1))
     failure_tol = tolerances["closure"]
@@ -570,8 +570,9 @@ def _cut(system, traj: Trajectory, potential: np.ndarray, work: np.ndarray, thru
             drift = float(np.linalg.norm(traj.momentum[k, 3:] - traj.momentum[0, 3:]))
             message = _div.drift_message(system, t, drift, last, period)
         else:
-            error, scale = _div.energy_balance(traj.kinetic_energy[:k + 1], potential[:k + 1],
-                                               work[:k + 1, 0], work[:k + 1, 1])
+            error, scale = _div.energy_balance(traj.kinetic_energy[:k + 1],
+                                               traj.potential_energy[:k + 1], traj.work[:k + 1],
+                                               work_abs[:k + 1])
             message = _div.energy_message(system, t, float(error[k]), float(scale[k]), last,
                                           period)
     if traj.status != "ok":

@@ -16,7 +16,9 @@ from coopdyn._atomic import atomic_write, atomic_write_text
 
 _ARRAYS = ("t", "q", "qd", "qdd", "base_position", "base_quaternion", "base_twist", "base_acc",
            "payload_pose", "payload_twist", "momentum", "kinetic_energy", "closure_error", "tau",
-           "base_wrench", "ee_wrenches", "internal_wrenches", "payload_reference")
+           "base_wrench", "ee_wrenches", "internal_wrenches", "payload_reference",
+           "potential_energy", "work")
+_SINCE = {"potential_energy", "work"}    # absent from files of earlier versions: NaN there
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +41,11 @@ class Trajectory:
     ``Wᵀ`` (it does not move the payload; see :mod:`coopdyn.dynamics`), same frames and
     units. payload_reference : (T, 4, 4) the controller's desired payload pose, world, m, or
     NaN where there is none.
+    potential_energy : (T,) J, of gravity, ``−g · Σ mᵢ cᵢ`` (world COMs; zero without gravity).
+    work : (T,) J, done on the system since ``t[0]`` by the joint torques and the base wrench,
+    integrated with the integrator's own stages. ``kinetic_energy + potential_energy − work``
+    is constant in an exact run (:meth:`energy_balance_error`). Both NaN when not known (a
+    file of an earlier version, or not given).
     status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``; ``"closure"``: projection could
     not restore the closure, or without projection its error passed ``failure_tol``;
     ``"singular"``; ``"controller"``: a compiled controller returned arrays of the wrong size;
@@ -70,11 +77,16 @@ class Trajectory:
     ee_wrenches: np.ndarray
     internal_wrenches: np.ndarray
     payload_reference: np.ndarray
+    potential_energy: np.ndarray | None = None
+    work: np.ndarray | None = None
     status: str = "ok"
     message: str = ""
     meta: dict = field(default_factory=dict)
 
     def __post_init__(self):
+        for name in _SINCE:
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, np.full(np.shape(self.t)[:1], np.nan))
         for name in _ARRAYS:
             a = np.array(getattr(self, name), dtype=np.float64)
             a.flags.writeable = False
@@ -97,6 +109,12 @@ class Trajectory:
     def ok(self) -> bool:
         """True when the run reached its end without a fault or interruption."""
         return self.status == "ok"
+
+    def energy_balance_error(self) -> np.ndarray:
+        """(T,) J: ``|E(t) − E(t₀)|`` of ``E = kinetic + potential − work`` (zero in an exact run,
+        whatever the base mode; :mod:`coopdyn.simulation.divergence`)."""
+        E = self.kinetic_energy + self.potential_energy - self.work
+        return np.abs(E - E[0]) if len(self) else E
 
     def closure_error_norm(self) -> np.ndarray:
         """(T,) largest absolute closure error over arms and components (rad or m)."""
@@ -125,10 +143,11 @@ class Trajectory:
 
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save` (of this version or an earlier one)."""
         with np.load(Path(path), allow_pickle=False) as data:
             info = json.loads(str(data["info"]))
-            return cls(**{name: data[name] for name in _ARRAYS}, **info)
+            return cls(**{name: data[name] for name in _ARRAYS
+                          if name in data.files or name not in _SINCE}, **info)
 
     def equals(self, other: "Trajectory") -> bool:
         """Exact equality of every array and of status, message and meta."""
@@ -142,7 +161,7 @@ class Trajectory:
         SI units and the frames of the fields: ``t`` s; ``q``, ``qd``, ``tau`` rad or m,
         rad/s or m/s, N·m or N; ``base_x..z`` m and ``base_wx..vz`` rad/s, m/s (base frame);
         ``payload_x..z`` m (world, COM); ``momentum_Lx..pz`` N·m·s, N·s (world, L about the
-        origin); ``kinetic_energy`` J; wrenches ``base_nx..fz`` (base frame), ``ee[arm]_nx..fz``
+        origin); ``kinetic_energy``, ``potential_energy`` and ``work`` J; wrenches ``base_nx..fz`` (base frame), ``ee[arm]_nx..fz``
         and ``internal[arm]_nx..fz`` (world, about each EE origin) N·m, N; ``closure_error``
         rad/m. Arms are named by ``arm_names`` (default ``arm0``, …), joints by ``joint_names``.
         Times are written to 12 significant digits (the step grid), the rest in full.
@@ -177,7 +196,8 @@ class Trajectory:
         add(self.base_twist, [f"base_{c}" for c in six_w])
         add(self.payload_pose[:, :3, 3], ["payload_x", "payload_y", "payload_z"])
         add(self.momentum, [f"momentum_{c}" for c in ("Lx", "Ly", "Lz", "px", "py", "pz")])
-        add(self.kinetic_energy[:, None], ["kinetic_energy"])
+        add(np.column_stack([self.kinetic_energy, self.potential_energy, self.work]),
+            ["kinetic_energy", "potential_energy", "work"])
         add(self.base_wrench, [f"base_{c}" for c in six_f])
         add(self.ee_wrenches.reshape(len(self), 6 * m), [f"ee[{a}]_{c}" for a in arms for c in six_f])
         add(self.internal_wrenches.reshape(len(self), 6 * m),
