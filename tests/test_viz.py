@@ -343,16 +343,16 @@ def test_kinetic_energy_names_its_bodies_and_flags_rounding(tmp_path):
     noise = 1e-17 * np.random.default_rng(1).standard_normal(len(traj))
     fig = plots.momentum_closure_figure(
         system, dataclasses.replace(traj, kinetic_energy=level + noise))
-    ax = _panel(fig, "kinetic energy")
-    assert ax.get_ylabel() == "T (J, base + arms)"
+    ax = _panel(fig, "energy")              # a synthetic run: no work or potential recorded
+    assert ax.get_ylabel().startswith("kinetic T (base + arms)")
     assert "kinetic energy change: rounding level only" in _texts(ax)
     low, high = ax.get_ylim()
     assert low <= 0.0 and high >= 2.0 * level                       # flat, not 1e-17 of noise
     drift = _panel(fig, "linear momentum drift")                     # free floating at 1e-16
     assert "rounding level only" in _texts(drift)
     moving = plots.momentum_closure_figure(*synthetic_trajectory(duration=0.4, dt=0.01))
-    assert "rounding" not in _texts(_panel(moving, "kinetic energy"))
-    assert "payload" in _panel(moving, "kinetic energy").get_ylabel()
+    assert "rounding" not in _texts(_panel(moving, "energy"))
+    assert "payload" in _panel(moving, "energy").get_ylabel()
 
 
 def test_every_arm_of_three_stays_visible_in_the_forces():

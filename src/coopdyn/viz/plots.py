@@ -342,12 +342,23 @@ def momentum_closure_figure(system, trajectory) -> Figure:
 
 
 def _energy_panel(ax, system, trajectory) -> None:
-    """Kinetic energy of the bodies the system has; one that changes only by rounding is
-    drawn flat, on an axis from 0, and says so."""
-    energy = trajectory.kinetic_energy
+    """Kinetic energy of the bodies the system has, with the work done on it and the change of
+    its potential energy where they are known and not zero; the title gives the balance
+    ``T + V − W`` the run kept (:meth:`~coopdyn.Trajectory.energy_balance_error`). A kinetic
+    energy that changes only by rounding is drawn flat, on an axis from 0, and says so."""
+    t, energy = trajectory.t, trajectory.kinetic_energy
     parts = ["base"] * (not system.fixed_base) + ["arms"] + ["payload"] * system.has_payload
-    plot_series(ax, trajectory.t, energy, colours=[NORM_COLOUR], labels=["kinetic energy"])
-    ax.set(title="kinetic energy", ylabel=f"T (J, {' + '.join(parts)})")
+    plot_series(ax, t, energy, colours=[NORM_COLOUR], labels=["T"])
+    potential = trajectory.potential_energy - trajectory.potential_energy[:1]
+    for values, label, colour, style in ((trajectory.work, "W", XYZ_COLOURS[2], "--"),
+                                         (potential, "V − V₀", XYZ_COLOURS[0], ":")):
+        if np.all(np.isfinite(values)) and np.any(values != 0.0):
+            plot_series(ax, t, values, colours=[colour], labels=[label], linestyle=style)
+    balance = trajectory.energy_balance_error()
+    known = len(t) > 0 and np.all(np.isfinite(balance))
+    ax.set(title=f"energy\n(T + V − W kept within {np.max(balance):.1g} J)" if known else "energy",
+           ylabel=f"kinetic T ({' + '.join(parts)}), work done W,\npotential V (J)")
+    legend(ax)
     level = _peak(energy) or 0.0
     note = _rounding_note("kinetic energy change", energy - energy[0], "J", level, "the energy")
     if note and level > 0.0:
