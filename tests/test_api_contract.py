@@ -23,7 +23,7 @@ LAYERS = (
     ("model",),
     ("algorithms",),
     ("paper",),
-    ("state", "kinematics", "dynamics", "examples"),          # the api
+    ("state", "kinematics", "dynamics", "batch", "examples"),  # the api
     ("simulation", "control"),
     ("io", "viz", "cli", "scenarios", "__init__", "__main__"),
 )

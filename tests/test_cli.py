@@ -85,7 +85,8 @@ def test_compile_calls_every_public_kernel_function():
     import inspect
 
     public = {name for name in cd.__all__ if inspect.isfunction(getattr(cd, name))
-              and getattr(cd, name).__module__ in ("coopdyn.kinematics", "coopdyn.dynamics")}
+              and getattr(cd, name).__module__ in ("coopdyn.kinematics", "coopdyn.dynamics",
+                                                   "coopdyn.batch")}
     called = set(compile_jobs.api_kinematics.__code__.co_names) | set(
         compile_jobs.api_dynamics.__code__.co_names)
     assert public and public <= called, sorted(public - called)

@@ -26,14 +26,13 @@ from coopdyn.kinematics import (
     payload_twist,
     project_velocity,
 )
+from coopdyn.batch import ForwardDynamicsBatch, forward_dynamics_batch
 from coopdyn.dynamics import (
     ForwardDynamics,
-    ForwardDynamicsBatch,
     InverseDynamics,
     aba,
     consistent_accelerations,
     forward_dynamics,
-    forward_dynamics_batch,
     grasp_map,
     internal_wrenches,
     inverse_dynamics,

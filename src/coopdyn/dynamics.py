@@ -29,9 +29,7 @@ from coopdyn.algorithms import inverse as _id
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import rnea as _rnea
 from coopdyn.algorithms.payload import grasp_map_into
-from coopdyn.state import (
-    UNIT_QUATERNION_TOLERANCE, State, check_state, check_vector, require_payload,
-)
+from coopdyn.state import State, check_state, check_vector, require_payload
 
 _NONE6 = np.zeros((0, 6))
 
@@ -249,123 +247,6 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
     return InverseDynamics((out, m.n_joints, m.n_arms))
 
 
-class ForwardDynamicsBatch(tuple):
-    """Result of :func:`forward_dynamics_batch`: the fields of :class:`ForwardDynamics` with a
-    leading axis of ``N`` states (read-only).
-
-    qdd : (N, n) joint accelerations, rad/s² or m/s².
-    base_acc : (N, 6) base-twist derivatives ``[ω̇; v̇]``, base frame, rad/s² and m/s²
-        (zeros if fixed).
-    payload_acc : (N, 6) ``[ω̇; a_com]``, world frame, rad/s² and m/s² (zeros without a payload).
-    ee_wrenches : (N, m, 6) ``[n; f]`` by each EE on the payload, world frame, about the EE
-        origin, N·m and N (zeros without a payload).
-    regular : (N,) bool, False where the grasps over-constrain the arms (least-norm wrenches).
-    """
-
-    __slots__ = ()
-
-    def __new__(cls, out: np.ndarray, n: int, m: int):
-        out.setflags(False)              # read-only; positional is twice as fast as write=False
-        return tuple.__new__(cls, (out, n, m))
-
-    @property
-    def base_acc(self) -> np.ndarray:
-        return self[0][:, :6]
-
-    @property
-    def qdd(self) -> np.ndarray:
-        return self[0][:, 6:6 + self[1]]
-
-    @property
-    def payload_acc(self) -> np.ndarray:
-        n = self[1]
-        return self[0][:, 6 + n:12 + n]
-
-    @property
-    def ee_wrenches(self) -> np.ndarray:
-        n, m = self[1], self[2]
-        return self[0][:, 12 + n:12 + n + 6 * m].reshape(-1, m, 6)
-
-    @property
-    def regular(self) -> np.ndarray:
-        return self[0][:, -1] == _fd.STATUS_OK
-
-    def __len__(self) -> int:
-        return int(self[0].shape[0])
-
-
-def _batch(name: str, value, rows: int, width: int) -> np.ndarray:
-    """``value`` as a (rows, width) float64 C array; one row may be given as a (width,) vector."""
-    a = np.ascontiguousarray(value, dtype=np.float64)
-    if rows == 1 and a.shape == (width,):
-        a = a.reshape(1, width)
-    if a.shape != (rows, width):
-        raise ValueError(f"{name} must have shape ({rows}, {width}), got {a.shape}")
-    return a
-
-
-def state_vectors(base_position, base_quaternion, base_twist, q, qd) -> np.ndarray:
-    """Pack ``N`` states into the (N, 13 + 2n) vectors the kernels take, rows
-    ``[p_b, quat_b, V_b, q, q̇]``.
-
-    base_position (N, 3) base origin, world, m; base_quaternion (N, 4) base → world
-    ``[x, y, z, w]``; base_twist (N, 6) ``[ω; v]``, base frame, rad/s and m/s; q (N, n) rad
-    or m; qd (N, n) rad/s or m/s. A single state may be given as plain vectors ((3,), (4,),
-    (6,), (n,), (n,)). A wrong shape raises ValueError.
-    Each quaternion must have unit norm to :class:`~coopdyn.State`'s tolerance; it is then
-    normalised exactly.
-    """
-    q = np.atleast_2d(np.asarray(q, dtype=np.float64))
-    if q.ndim != 2:
-        raise ValueError(f"q must have shape (N, n), got {q.shape}")
-    N, n = q.shape
-    X = np.empty((N, 13 + 2 * n))
-    X[:, 0:3] = _batch("base_position", base_position, N, 3)
-    quat = _batch("base_quaternion", base_quaternion, N, 4)
-    norm = np.linalg.norm(quat, axis=1, keepdims=True)
-    off = np.flatnonzero(~(np.abs(norm[:, 0] - 1.0) <= UNIT_QUATERNION_TOLERANCE))
-    if off.size:
-        raise ValueError(f"base_quaternion must have unit norm: row {off[0]} has norm "
-                         f"{norm[off[0], 0]:.9g}")
-    X[:, 3:7] = quat / norm
-    X[:, 7:13] = _batch("base_twist", base_twist, N, 6)
-    X[:, 13:13 + n] = q
-    X[:, 13 + n:] = _batch("qd", qd, N, n)
-    return X
-
-
-def forward_dynamics_batch(system, base_position, base_quaternion, base_twist, q, qd, tau,
-                           base_wrench=None) -> ForwardDynamicsBatch:
-    """:func:`forward_dynamics` of ``N`` states at once, spread over the cores.
-
-    base_position (N, 3), base_quaternion (N, 4), base_twist (N, 6), q (N, n), qd (N, n),
-    tau (N, n), base_wrench (N, 6) or None — the frames and units of :class:`~coopdyn.State`
-    and :func:`forward_dynamics`. A NaN or infinite input in any row raises ValueError.
-    """
-    m = system.model
-    X = state_vectors(base_position, base_quaternion, base_twist, q, qd)
-    N = X.shape[0]
-    if X.shape[1] != m.state_size:
-        raise ValueError(f"q must have {m.n_joints} columns for {system.name!r}")
-    if m.fixed_base and np.any(X[:, 7:13]):
-        raise ValueError("base_twist must be zero for a fixed-base system")
-    T = _batch("tau", tau, N, m.n_joints)
-    F = np.zeros((N, 6)) if base_wrench is None else _batch("base_wrench", base_wrench, N, 6)
-    out = np.empty((N, m.n_joints + 12 + 6 * m.n_arms + 1))
-    _batch_kernels().forward_batch(m.bodies, m.arms, m.system, X, T, F, out)
-    status = out[:, -1]
-    if np.any(status == _fd.STATUS_NONFINITE):
-        raise _nonfinite(f"forward_dynamics_batch (rows {np.flatnonzero(status == _fd.STATUS_NONFINITE)[:5].tolist()})")
-    if np.any(status == _fd.STATUS_SINGULAR_MASS):
-        raise np.linalg.LinAlgError("forward_dynamics_batch: a joint-space inertia is not positive definite")
-    return ForwardDynamicsBatch(out, m.n_joints, m.n_arms)
-
-
-def _batch_kernels():
-    from coopdyn.algorithms import batch   # the parallel kernels compile only when used
-    return batch
-
-
 def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *,
                              qdd_preferred=None, base_wrench=None) -> tuple[np.ndarray, np.ndarray]:
     """Joint and base accelerations that give the payload the acceleration ``payload_acc``.
@@ -517,7 +398,6 @@ def _grasp_length_sq(system) -> float:
     return float(system.model.system[0]["grasp_length_sq"])
 
 
-__all__ = ["ForwardDynamics", "ForwardDynamicsBatch", "InverseDynamics", "forward_dynamics_batch",
-           "state_vectors", "aba", "consistent_accelerations",
+__all__ = ["ForwardDynamics", "InverseDynamics", "aba", "consistent_accelerations",
            "forward_dynamics", "grasp_map", "internal_wrenches", "inverse_dynamics",
            "load_distribution", "mass_matrix", "nonlinear_effects", "rnea"]

@@ -350,10 +350,10 @@ def _energy_panel(ax, system, trajectory) -> None:
     parts = ["base"] * (not system.fixed_base) + ["arms"] + ["payload"] * system.has_payload
     plot_series(ax, t, energy, colours=[NORM_COLOUR], labels=["T"])
     potential = trajectory.potential_energy - trajectory.potential_energy[:1]
-    for values, label, colour, style in ((trajectory.work, "W", XYZ_COLOURS[2], "--"),
-                                         (potential, "V − V₀", XYZ_COLOURS[0], ":")):
+    for values, label, colour, dash in ((trajectory.work, "W", XYZ_COLOURS[2], "--"),
+                                        (potential, "V − V₀", XYZ_COLOURS[0], ":")):
         if np.all(np.isfinite(values)) and np.any(values != 0.0):
-            plot_series(ax, t, values, colours=[colour], labels=[label], linestyle=style)
+            plot_series(ax, t, values, colours=[colour], labels=[label], linestyle=dash)
     balance = trajectory.energy_balance_error()
     known = len(t) > 0 and np.all(np.isfinite(balance))
     ax.set(title=f"energy\n(T + V − W kept within {np.max(balance):.1g} J)" if known else "energy",
