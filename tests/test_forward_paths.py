@@ -8,6 +8,7 @@ import pytest
 
 import coopdyn as cd
 from coopdyn.algorithms import constrained, forward
+from coopdyn.model.description import DH, Arm, Base, Description, Grasp, Inertia, Link, Payload, Pose
 from tests.systems import CONFIGS, assert_rel, make_case, planar_pair_case, random_description
 
 
@@ -99,3 +100,33 @@ def test_the_off_closure_cases_mostly_take_the_fast_path():
             fd = cd.forward_dynamics(case.system, case.state, np.zeros(case.system.n_joints))
             regular += fd.regular
     assert regular >= 2 * len(CONFIGS)
+
+
+def _near_planar_pair(eps):
+    """Two 3R arms on a fixed base, planar but for a twist ``eps`` (rad) out of the plane: the
+    grasps over-constrain the arms at ``eps = 0`` and nearly do for small ``eps``."""
+    def arm(name, sign):
+        def link(a, alpha=0.0):
+            return Link(joint="revolute", dh=DH(a=a, alpha=alpha), mass=2.0, com=(a / 2, 0, 0),
+                        inertia=Inertia(0.01, 0.05, 0.05))
+        return Arm(name=name, links=(link(0.0, eps), link(0.5, eps), link(0.4)),
+                   mount=Pose(xyz=(0.0, sign * 0.3, 0.0)), tool=Pose(xyz=(0.3, 0, 0)))
+    desc = Description(base=Base(fixed=True), arms=(arm("a", 1.0), arm("b", -1.0)),
+                       payload=Payload(mass=3.0, inertia=Inertia(0.1, 0.1, 0.1),
+                                       grasps=(Grasp(arm="a"), Grasp(arm="b"))))
+    return make_case(np.random.default_rng(9), desc)
+
+
+def test_near_singular_grasps_are_judged_by_the_general_step():
+    """Near a singularity the fused matrix's pivots are orders of magnitude larger than the
+    per-grasp one's: the fast path hands over early (HANDOVER_TOLERANCE), so the per-grasp
+    step's test alone says whether the grasps over-constrain the arms (before, 6 of these 40
+    twists were regular on the fast path and redundant on the general one)."""
+    tau = np.random.default_rng(12).normal(size=6)
+    statuses = set()
+    for eps in np.geomspace(1e-6, 1e-5, 40):
+        case = _near_planar_pair(eps)
+        fused, per_grasp = _both_paths(case.system, case.state.vector.copy(), tau, np.zeros(6))
+        assert fused[-1] == per_grasp[-1], f"eps = {eps:.3g}"
+        statuses.add(int(fused[-1]))
+    assert statuses == {constrained.STATUS_OK, constrained.STATUS_REDUNDANT}   # both occur

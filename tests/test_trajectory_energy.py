@@ -52,6 +52,5 @@ def test_the_csv_has_the_energy_columns(tmp_path):
     with open(tmp_path / "t.csv") as f:
         rows = list(csv.reader(f))
     head = rows[0]
-    k = head.index("kinetic_energy")
-    assert head[k + 1:k + 3] == ["potential_energy", "work"]
-    np.testing.assert_array_equal([float(r[k + 2]) for r in rows[1:]], tr.work)
+    assert head[-3:] == ["closure_error", "potential_energy", "work"]    # earlier columns stay
+    np.testing.assert_array_equal([float(r[-1]) for r in rows[1:]], tr.work)

@@ -132,7 +132,7 @@ def open_chain(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, base_wrench
     aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
                base_motion_to_c(Rb, base_wrench), ee_p, pb, no_wrenches, IA, pA, c, U, D, u)
     ok = base_factor(system, IA[n], L0)
-    a0 = base_response(system, L0, pA[n])
+    a0 = base_response(system, L0, pA[n])        # meaningless unless ok; the tuple's type
     if ok:
         aba_outward(bodies, S, c, U, D, u, a0, a, qdd)
     return ok, a0, a, c, U, D, u, L0

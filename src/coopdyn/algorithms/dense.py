@@ -18,8 +18,9 @@ PINV_RCOND = 1e-10
 
 
 @jit
-def cholesky_factor_into(A, L):
-    """``A = L Lᵀ`` into the lower triangle of ``L`` (k, k); False if ``A`` is not positive definite."""
+def cholesky_factor_into(A, L, tolerance=PIVOT_TOLERANCE):
+    """``A = L Lᵀ`` into the lower triangle of ``L`` (k, k); False if ``A`` is not positive
+    definite: a pivot below ``tolerance`` times the largest diagonal entry."""
     k = A.shape[0]
     scale = 0.0
     for i in range(k):
@@ -28,7 +29,7 @@ def cholesky_factor_into(A, L):
         d = A[j, j]
         for p in range(j):
             d -= L[j, p] * L[j, p]
-        if not d > PIVOT_TOLERANCE * scale:
+        if not d > tolerance * scale:
             return False
         L[j, j] = np.sqrt(d)
         for i in range(j + 1, k):

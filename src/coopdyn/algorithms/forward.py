@@ -3,8 +3,10 @@
 With a payload and no Baumgarte terms, the step with the payload fused to arm 0
 (:mod:`coopdyn.algorithms.fused`: ``6(m−1)`` multipliers); where its constraint matrix is
 singular (over-constrained grasps), or with Baumgarte terms, the per-grasp step
-(:mod:`coopdyn.algorithms.constrained`: ``6m`` wrenches, least-norm when redundant). Both
-give the same result wherever both apply.
+(:mod:`coopdyn.algorithms.constrained`: ``6m`` wrenches, least-norm when redundant). Where
+both apply they agree to rounding, times the conditioning of the grasps; the fast path hands
+over before a near-singularity (:data:`~coopdyn.algorithms.fused.HANDOVER_TOLERANCE`), so the
+per-grasp step alone decides whether grasps over-constrain the arms.
 """
 
 from __future__ import annotations

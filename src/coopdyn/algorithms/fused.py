@@ -19,9 +19,10 @@ multipliers ``λ_j`` instead of ``6m``, and no payload block in the left-hand ma
    Newton–Euler equation ``M_o a_o + b_o = Wᵀ f_e`` (Eq. 17–18).
 
 It equals the per-grasp step at every state, on the closure or off it (the constraints are
-the same rows, on the same points). The per-grasp step stays the general path: it takes
-over-constrained grasps (``K`` singular: least-norm wrenches over all ``6m``) and Baumgarte
-terms, which are defined per grasp.
+the same rows, on the same points), to rounding times the conditioning of the grasps. The
+per-grasp step stays the general path: it takes over-constrained grasps (``K`` singular:
+least-norm wrenches over all ``6m``), near-singular ones (:data:`HANDOVER_TOLERANCE`) and
+Baumgarte terms, which are defined per grasp.
 """
 
 from __future__ import annotations
@@ -34,8 +35,15 @@ from coopdyn.algorithms.cframe import ee_accelerations_c_into, ee_twists_c_into,
 from coopdyn.algorithms.constrained import (
     STATUS_OK, arm_mobility_into, base_coupling_into, constraint_correction,
 )
-from coopdyn.algorithms.dense import cholesky_solve
+from coopdyn.algorithms.dense import back_substitute, cholesky_factor_into, forward_substitute
 from coopdyn.algorithms.payload import payload_acceleration_into, payload_terms, payload_wrench_into
+
+
+HANDOVER_TOLERANCE = 1e-8
+"""A pivot of ``K``'s Cholesky factor below this fraction of its largest diagonal entry hands
+the step over to the per-grasp one, which then decides, with its own test, whether the grasps
+over-constrain the arms: near a singularity the two matrices' pivots differ by orders of
+magnitude, and the fast path must not call regular what the general one calls redundant."""
 
 
 @jit_inline
@@ -158,6 +166,19 @@ def payload_motion_into(system, acc0, da_tip, pb, ee_V0, ee_p0, p_o, I_o, b_o, o
     return total
 
 
+@jit_inline
+def subtract_shifted_wrench(f_e, j, r, own):
+    """``f_e[0] −= [own n_j + r × f_j; own f_j]``: wrench ``j`` (``own`` 1) moved by ``r`` (3,),
+    or (``own`` 0) only the moment of ``f_e[j]``'s force about a point ``r`` away."""
+    x0, x1, x2 = f_e[j, 3], f_e[j, 4], f_e[j, 5]
+    f_e[0, 0] -= own * f_e[j, 0] + r[1] * x2 - r[2] * x1
+    f_e[0, 1] -= own * f_e[j, 1] + r[2] * x0 - r[0] * x2
+    f_e[0, 2] -= own * f_e[j, 2] + r[0] * x1 - r[1] * x0
+    f_e[0, 3] -= own * x0
+    f_e[0, 4] -= own * x1
+    f_e[0, 5] -= own * x2
+
+
 @jit
 def first_grasp_wrench_into(offsets, total, f_e):
     """``f_e[0]`` from the payload's balance about its COM, ``Σ_j [n_j + r_j × f_j; f_j] =``
@@ -165,18 +186,8 @@ def first_grasp_wrench_into(offsets, total, f_e):
     for k in range(6):
         f_e[0, k] = total[k]
     for j in range(1, f_e.shape[0]):
-        r = offsets[j]
-        x0, x1, x2 = f_e[j, 3], f_e[j, 4], f_e[j, 5]
-        f_e[0, 0] -= f_e[j, 0] + r[1] * x2 - r[2] * x1
-        f_e[0, 1] -= f_e[j, 1] + r[2] * x0 - r[0] * x2
-        f_e[0, 2] -= f_e[j, 2] + r[0] * x1 - r[1] * x0
-        for k in range(3, 6):
-            f_e[0, k] -= f_e[j, k]
-    r = offsets[0]
-    x0, x1, x2 = f_e[0, 3], f_e[0, 4], f_e[0, 5]
-    f_e[0, 0] -= r[1] * x2 - r[2] * x1
-    f_e[0, 1] -= r[2] * x0 - r[0] * x2
-    f_e[0, 2] -= r[0] * x1 - r[1] * x0
+        subtract_shifted_wrench(f_e, j, offsets[j], 1.0)
+    subtract_shifted_wrench(f_e, 0, offsets[0], 0.0)         # only the moment r_0 × f_0
 
 
 @jit_inline
@@ -228,21 +239,16 @@ def fused_into(bodies, arms, system, Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v, 
             for kb in range(m - 1):
                 for q in range(6):
                     K[i, 6 * kb + q] *= si * (ell if q < 3 else 1.0)
-        g, ok = cholesky_solve(K, rhs)
-        if not ok:
+        g = rhs                                  # solved in place, K's lower triangle its factor
+        if not cholesky_factor_into(K, K, HANDOVER_TOLERANCE):
             unfuse_payload_into(bodies, arms, pb, Rw, pw, mass, h, Ib)
             return False
+        forward_substitute(K, g)
+        back_substitute(K, g)
         for j in range(1, m):                    # f_e,j = λ_j; arm 0 feels Σ T_j λ_j
             for k in range(6):
                 f_e[j, k] = (ell if k < 3 else 1.0) * g[6 * (j - 1) + k]
-            r0, r1, r2 = rho[j, 0], rho[j, 1], rho[j, 2]
-            x0, x1, x2 = f_e[j, 3], f_e[j, 4], f_e[j, 5]
-            f_e[0, 0] -= f_e[j, 0] + r1 * x2 - r2 * x1
-            f_e[0, 1] -= f_e[j, 1] + r2 * x0 - r0 * x2
-            f_e[0, 2] -= f_e[j, 2] + r0 * x1 - r1 * x0
-            f_e[0, 3] -= x0
-            f_e[0, 4] -= x1
-            f_e[0, 5] -= x2
+            subtract_shifted_wrench(f_e, j, rho[j], 1.0)
         # 3. the correction (u and a are free now: its Δq̈ and scratch)
         dqdd = u
         da0 = constraint_correction(bodies, arms, system, S, U, D, L0, F0, w, f_e, dqdd, a)

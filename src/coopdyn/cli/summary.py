@@ -165,10 +165,14 @@ def _energy_row(traj) -> Row:
     """The energy balance: ``|E − E₀|`` of kinetic + potential − work, the accuracy check of
     every base mode (:mod:`coopdyn.simulation.divergence`)."""
     error = traj.energy_balance_error()
-    scale = float(np.nanmax(np.abs(traj.kinetic_energy), initial=0.0))
-    relative = float(np.nanmax(error, initial=0.0)) / scale if scale > 0.0 else 0.0
-    return Row("energy_balance_error", "energy balance error", *_final_peak(error), "J",
-               f"kinetic + potential − work; {relative:.1g} of peak kinetic")
+    in_play = max(float(np.nanmax(np.abs(traj.kinetic_energy), initial=0.0)),
+                  float(np.nanmax(np.abs(traj.work), initial=0.0)),
+                  float(np.ptp(traj.potential_energy)) if len(traj) else 0.0)
+    peak = float(np.nanmax(error, initial=0.0))
+    note = "kinetic + potential − work"
+    if in_play > 0.0:
+        note += f"; {peak / in_play:.1g} of the energy in play"
+    return Row("energy_balance_error", "energy balance error", *_final_peak(error), "J", note)
 
 
 def _closure_row(traj) -> Row:

@@ -50,27 +50,78 @@ def conserves_momentum(system, thrust: bool) -> bool:
     return not m.fixed_base and not np.any(m.system[0]["gravity"]) and not thrust
 
 
+class Watch:
+    """The momentum-drift and energy-balance tests of one run, fed its rows in order.
+
+    Each row is judged against row 0's momentum and energy and the running scales of the rows
+    up to it, so a run fed in pieces (the engine feeds each chunk's new rows as it goes, O(rows)
+    in all) finds the rows a whole history finds (:func:`first_drifting_row`,
+    :func:`first_unbalanced_row`). Row indices count every row fed.
+    """
+
+    def __init__(self, total_mass: float):
+        self.total_mass = total_mass
+        self.fed = {"drift": 0, "balance": 0}
+        self.p0 = self.E0 = self.V0 = None
+        self.momentum_scale = self.energy_scale = self.potential_peak = 0.0
+
+    def _first(self, test: str, bad: np.ndarray) -> int | None:
+        start = self.fed[test]
+        self.fed[test] += bad.shape[0]
+        k = np.flatnonzero(bad)
+        return start + int(k[0]) if k.size else None
+
+    def drift(self, momentum: np.ndarray, kinetic_energy: np.ndarray,
+              tolerance: float = DRIFT_TOLERANCE) -> int | None:
+        """The first of these rows whose linear momentum (rows, 6 ``[L; p]``, N·s) has left row
+        0's by more than ``tolerance`` of the running √(2 M T) (``kinetic_energy`` (rows,) J)."""
+        if not momentum.shape[0]:
+            return None
+        if self.p0 is None:
+            self.p0 = momentum[0, 3:].copy()
+        scale = np.maximum(self.momentum_scale, np.maximum.accumulate(
+            np.sqrt(2.0 * self.total_mass * np.maximum(kinetic_energy, 0.0))))
+        self.momentum_scale = scale[-1]
+        drift = np.linalg.norm(momentum[:, 3:] - self.p0, axis=1)
+        return self._first("drift", ~(drift <= tolerance * scale + DRIFT_FLOOR))  # NaN: bad
+
+    def balance(self, kinetic_energy, potential_energy, work, work_abs,
+                tolerance: float = ENERGY_TOLERANCE) -> int | None:
+        """The first of these rows whose energy balance ``T + V − W`` has left row 0's by more
+        than ``tolerance`` of the energy in play (:func:`energy_balance`; all (rows,) J)."""
+        if not kinetic_energy.shape[0]:
+            return None
+        if self.E0 is None:
+            self.E0 = kinetic_energy[0] + potential_energy[0] - work[0]
+            self.V0 = potential_energy[0]
+        error, scale = energy_balance(kinetic_energy, potential_energy, work, work_abs,
+                                      E0=self.E0, V0=self.V0, scale0=self.energy_scale)
+        peak = np.maximum(self.potential_peak, np.maximum.accumulate(np.abs(potential_energy)))
+        self.energy_scale, self.potential_peak = scale[-1], peak[-1]
+        rounding = ENERGY_FLOOR + ENERGY_ROUNDING * peak
+        return self._first("balance", ~(error <= tolerance * scale + rounding))  # NaN: bad
+
+
 def first_drifting_row(system, momentum: np.ndarray, kinetic_energy: np.ndarray,
                        tolerance: float = DRIFT_TOLERANCE) -> int | None:
     """Index of the first row whose linear momentum (rows, 6 ``[L; p]``, N·s) has left row
     0's by more than ``tolerance`` of the running √(2 M T) (``kinetic_energy`` (rows,) J),
     or None."""
-    scale = np.maximum.accumulate(np.sqrt(2.0 * system.total_mass * np.maximum(kinetic_energy, 0.0)))
-    drift = np.linalg.norm(momentum[:, 3:] - momentum[0, 3:], axis=1)
-    bad = np.flatnonzero(~(drift <= tolerance * scale + DRIFT_FLOOR))     # NaN counts as bad
-    return int(bad[0]) if bad.size else None
+    return Watch(system.total_mass).drift(momentum, kinetic_energy, tolerance)
 
 
 def energy_balance(kinetic_energy: np.ndarray, potential_energy: np.ndarray, work: np.ndarray,
-                   work_abs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                   work_abs: np.ndarray, *, E0: float | None = None, V0: float | None = None,
+                   scale0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """``(error, scale)`` (rows,) J: ``|E − E₀|`` of ``E = T + V − W`` per row, and the energy in
     play up to each row (see the module docstring). kinetic_energy T, potential_energy V, work
-    W done on the system, work_abs ``∫ |power| dt``, all (rows,) J."""
+    W done on the system, work_abs ``∫ |power| dt``, all (rows,) J. ``E0``, ``V0`` (default:
+    the first row's) and ``scale0`` carry a run's earlier rows (:class:`Watch`)."""
     E = kinetic_energy + potential_energy - work
-    error = np.abs(E - E[0])
-    scale = np.maximum.accumulate(np.maximum.reduce([
-        np.maximum(kinetic_energy, 0.0), np.abs(potential_energy - potential_energy[0]),
-        np.abs(work_abs)]))
+    error = np.abs(E - (E[0] if E0 is None else E0))
+    V0 = potential_energy[0] if V0 is None else V0
+    scale = np.maximum(scale0, np.maximum.accumulate(np.maximum.reduce([
+        np.maximum(kinetic_energy, 0.0), np.abs(potential_energy - V0), np.abs(work_abs)])))
     return error, scale
 
 
@@ -79,10 +130,7 @@ def first_unbalanced_row(kinetic_energy, potential_energy, work, work_abs,
     """Index of the first row whose energy balance ``T + V − W`` (J) has left row 0's by more
     than ``tolerance`` of the energy in play (:func:`energy_balance`), or None. kinetic_energy,
     potential_energy, work, work_abs : (rows,) J."""
-    error, scale = energy_balance(kinetic_energy, potential_energy, work, work_abs)
-    rounding = ENERGY_FLOOR + ENERGY_ROUNDING * np.maximum.accumulate(np.abs(potential_energy))
-    bad = np.flatnonzero(~(error <= tolerance * scale + rounding))      # NaN counts as bad
-    return int(bad[0]) if bad.size else None
+    return Watch(0.0).balance(kinetic_energy, potential_energy, work, work_abs, tolerance)
 
 
 def worst_conditioned_arm(system, state: State) -> tuple[str, float]:

@@ -117,6 +117,7 @@ class _Run:
         self.status = _int.OK
         self.interrupted = False
         self.diverging = False                     # stopped early: the checks found a breakdown
+        self.watch = _div.Watch(system.total_mass)  # the checks, fed the final rows as they come
         self.error = ""                            # what a user callable raised, with its time
 
     def final_rows(self) -> int:
@@ -386,17 +387,16 @@ def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progres
 
 
 def _broken_down(system, run, tolerances) -> bool:
-    """True when the final rows so far fail the momentum or energy-balance check of
-    :func:`_cut` (which then cuts the trajectory and writes the message)."""
-    T = run.final_rows()
+    """True when a final row since the last check fails the momentum or energy-balance test
+    of :func:`_cut` (which then cuts the trajectory and writes the message)."""
+    a, T = run.diagnostics.done, run.final_rows()
     run.diagnose(system, T)
-    d = run.diagnostics
-    thrust = run.work[2] != 0.0                           # so far: the rows so far had none
-    if _div.conserves_momentum(system, thrust) and _div.first_drifting_row(
-            system, d.P[:T], d.KE[:T], tolerances["drift"]) is not None:
-        return True
-    return _div.first_unbalanced_row(d.KE[:T], d.PE[:T], run.WK[:T, 0], run.WK[:T, 1],
-                                     tolerances["energy"]) is not None
+    d, w = run.diagnostics, run.watch
+    bad = w.balance(d.KE[a:T], d.PE[a:T], run.WK[a:T, 0], run.WK[a:T, 1],
+                    tolerances["energy"]) is not None
+    if _div.conserves_momentum(system, run.work[2] != 0.0):   # no thrust so far (it is sticky)
+        bad |= w.drift(d.P[a:T], d.KE[a:T], tolerances["drift"]) is not None
+    return bad
 
 
 def _held_chunk(system, run, x, k, dt, steps, every, controller, profile, opts, method, rtol,

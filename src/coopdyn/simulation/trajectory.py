@@ -42,8 +42,8 @@ class Trajectory:
     units. payload_reference : (T, 4, 4) the controller's desired payload pose, world, m, or
     NaN where there is none.
     potential_energy : (T,) J, of gravity, ``−g · Σ mᵢ cᵢ`` (world COMs; zero without gravity).
-    work : (T,) J, done on the system since ``t[0]`` by the joint torques and the base wrench,
-    integrated with the integrator's own stages. ``kinetic_energy + potential_energy − work``
+    work : (T,) J, done on the system since the run's start by the joint torques and the base
+    wrench, integrated with the integrator's own stages. ``kinetic_energy + potential_energy − work``
     is constant in an exact run (:meth:`energy_balance_error`). Both NaN when not known (a
     file of an earlier version, or not given).
     status : ``"ok"``, ``"interrupted"`` or a fault (``"nan"``; ``"closure"``: projection could
@@ -77,11 +77,11 @@ class Trajectory:
     ee_wrenches: np.ndarray
     internal_wrenches: np.ndarray
     payload_reference: np.ndarray
-    potential_energy: np.ndarray | None = None
-    work: np.ndarray | None = None
     status: str = "ok"
     message: str = ""
     meta: dict = field(default_factory=dict)
+    potential_energy: np.ndarray | None = None
+    work: np.ndarray | None = None
 
     def __post_init__(self):
         for name in _SINCE:
@@ -161,9 +161,11 @@ class Trajectory:
         SI units and the frames of the fields: ``t`` s; ``q``, ``qd``, ``tau`` rad or m,
         rad/s or m/s, N·m or N; ``base_x..z`` m and ``base_wx..vz`` rad/s, m/s (base frame);
         ``payload_x..z`` m (world, COM); ``momentum_Lx..pz`` N·m·s, N·s (world, L about the
-        origin); ``kinetic_energy``, ``potential_energy`` and ``work`` J; wrenches ``base_nx..fz`` (base frame), ``ee[arm]_nx..fz``
+        origin); ``kinetic_energy`` J; wrenches ``base_nx..fz`` (base frame), ``ee[arm]_nx..fz``
         and ``internal[arm]_nx..fz`` (world, about each EE origin) N·m, N; ``closure_error``
-        rad/m. Arms are named by ``arm_names`` (default ``arm0``, …), joints by ``joint_names``.
+        rad/m; then ``potential_energy`` and ``work`` J (last, after the columns of earlier
+        versions). Arms are named by ``arm_names`` (default ``arm0``, …), joints by
+        ``joint_names``.
         Times are written to 12 significant digits (the step grid), the rest in full.
         """
         columns, header = self._columns(joint_names, arm_names)
@@ -196,13 +198,13 @@ class Trajectory:
         add(self.base_twist, [f"base_{c}" for c in six_w])
         add(self.payload_pose[:, :3, 3], ["payload_x", "payload_y", "payload_z"])
         add(self.momentum, [f"momentum_{c}" for c in ("Lx", "Ly", "Lz", "px", "py", "pz")])
-        add(np.column_stack([self.kinetic_energy, self.potential_energy, self.work]),
-            ["kinetic_energy", "potential_energy", "work"])
+        add(self.kinetic_energy[:, None], ["kinetic_energy"])
         add(self.base_wrench, [f"base_{c}" for c in six_f])
         add(self.ee_wrenches.reshape(len(self), 6 * m), [f"ee[{a}]_{c}" for a in arms for c in six_f])
         add(self.internal_wrenches.reshape(len(self), 6 * m),
             [f"internal[{a}]_{c}" for a in arms for c in six_f])
         add(self.closure_error_norm()[:, None], ["closure_error"])
+        add(np.column_stack([self.potential_energy, self.work]), ["potential_energy", "work"])
         return cols, head
 
 
