@@ -465,3 +465,31 @@ def test_an_accurate_long_run_is_checked_without_effect(monkeypatch):
     for a, b in ((checked.momentum, unchecked.momentum), (checked.kinetic_energy,
                  unchecked.kinetic_energy), (checked.payload_pose, unchecked.payload_pose)):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("cuts", [[1], [7, 8, 250], list(range(1, 400, 37))])
+def test_the_watch_fed_in_pieces_finds_the_rows_of_the_whole_history(cuts):
+    """divergence.Watch carries row 0 and the running scales, so the engine can feed each
+    chunk's new rows (linear in the run) and find the row the whole history gives."""
+    rng = np.random.default_rng(3)
+    rows = 400
+    T = np.abs(np.cumsum(rng.normal(size=rows))) + 1.0
+    V = np.cumsum(rng.normal(size=rows))
+    W = np.cumsum(rng.normal(size=rows)) * 1e-3
+    P = np.tile([0.5, -0.2, 0.3, 1.0, 0.5, -0.3], (rows, 1))
+    for k in (150, 330):                         # a breakdown, and a NaN later
+        T[k:] *= 1.2 if k == 150 else np.nan
+        P[k:, 3] += 1e-2
+    E = T + V - W                                # balance held but for the breakdown above
+    V = V - (E - E[0]) * (np.arange(rows) < 150)
+    W_abs = np.cumsum(np.abs(rng.normal(size=rows)))
+    whole = (divergence.first_drifting_row(type("S", (), {"total_mass": 20.0})(), P, T),
+             divergence.first_unbalanced_row(T, V, W, W_abs))
+    watch = divergence.Watch(20.0)
+    found = [None, None]
+    for a, b in zip([0] + cuts, cuts + [rows]):
+        d = watch.drift(P[a:b], T[a:b])
+        e = watch.balance(T[a:b], V[a:b], W[a:b], W_abs[a:b])
+        found[0] = d if found[0] is None else found[0]
+        found[1] = e if found[1] is None else found[1]
+    assert tuple(found) == whole and whole[0] is not None and whole[1] == 150
