@@ -114,12 +114,12 @@ def aba_outward(bodies, S, c, U, D, u, a0, a, qdd):
 
 @jit_inline
 def open_chain(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, base_wrench, Rb, pb, ee_p,
-               no_wrenches, qdd):
-    """Passes 1–3 without EE wrenches (``no_wrenches`` a (0, 6) array), ``q̈`` into ``qdd`` (n,);
-    base_wrench (6,) in the base frame. Returns ``(ok, a0, a, c, U, D, u, L0)``: the shifted base
-    acceleration (6,) and link accelerations (n, 6) in ``C`` and the factors the closed-chain
-    steps reuse; ``ok`` is False (the rest undefined) when the base's articulated inertia is
-    singular."""
+               ee_f, qdd):
+    """Passes 1–3, ``q̈`` into ``qdd`` (n,); base_wrench (6,) in the base frame, ee_f (m, 6) EE
+    wrenches on the environment (world, about each EE origin) or (0, 6). Returns
+    ``(ok, a0, a, c, U, D, u, L0)``: the shifted base acceleration (6,) and link accelerations
+    (n, 6) in ``C`` and the factors the closed-chain steps reuse; ``ok`` is False (the rest
+    undefined, ``qdd`` NaN) when the base's articulated inertia is singular."""
     n = bodies.shape[0]
     IA = np.empty((n + 1, 6, 6))                 # entry n: the base
     pA = np.empty((n + 1, 6))
@@ -130,11 +130,14 @@ def open_chain(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, base_wrench
     u = np.empty(n)
     L0 = np.zeros((6, 6))
     aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
-               base_motion_to_c(Rb, base_wrench), ee_p, pb, no_wrenches, IA, pA, c, U, D, u)
+               base_motion_to_c(Rb, base_wrench), ee_p, pb, ee_f, IA, pA, c, U, D, u)
     ok = base_factor(system, IA[n], L0)
     a0 = base_response(system, L0, pA[n])        # meaningless unless ok; the tuple's type
     if ok:
         aba_outward(bodies, S, c, U, D, u, a0, a, qdd)
+    else:
+        for i in range(n):
+            qdd[i] = np.nan
     return ok, a0, a, c, U, D, u, L0
 
 
@@ -164,20 +167,9 @@ def aba(bodies, arms, system, q, qd, Rb, pb, Vb, tau, base_wrench, ee_f):
     """
     n = bodies.shape[0]
     Rw, pw, ee_R, ee_p, S, mass, h, Ib, v0, v = tree_state(bodies, arms, system, q, qd, Rb, pb, Vb)
-    IA = np.empty((n + 1, 6, 6))
-    pA = np.empty((n + 1, 6))
-    c = np.empty((n, 6))
-    U = np.empty((n, 6))
-    D = np.empty(n)
-    u = np.empty(n)
-    L0 = np.zeros((6, 6))
-    aba_inward(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau,
-               base_motion_to_c(Rb, base_wrench), ee_p, pb, ee_f, IA, pA, c, U, D, u)
-    base_factor(system, IA[n], L0)
-    a0 = base_response(system, L0, pA[n])
-    a = np.empty((n, 6))
     qdd = np.empty(n)
-    aba_outward(bodies, S, c, U, D, u, a0, a, qdd)
+    a0 = open_chain(bodies, arms, system, S, mass, h, Ib, v, v0, qd, tau, base_wrench, Rb, pb, ee_p,
+                    ee_f, qdd)[1]
     base_acc = np.empty(6)
     true_base_acceleration_into(system, Rb, a0, base_acc)
     return base_acc, qdd
