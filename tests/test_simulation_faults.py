@@ -493,3 +493,19 @@ def test_the_watch_fed_in_pieces_finds_the_rows_of_the_whole_history(cuts):
         found[0] = d if found[0] is None else found[0]
         found[1] = e if found[1] is None else found[1]
     assert tuple(found) == whole and whole[0] is not None and whole[1] == 150
+
+
+def test_an_adaptive_run_that_cannot_keep_up_stops_instead_of_crawling(monkeypatch):
+    """Before: JointPD 400/40 held over 1 ms on the fixed arm's light wrist is an unstable
+    sampled loop; rk45 followed the blow-up at steps of nanoseconds for minutes (the energy
+    balance holds: the controller pumps the energy in). Now a step budget per output interval
+    (here lowered from 10000 to 300, to keep the test short) stops it, naming the rates."""
+    monkeypatch.setattr(adaptive, "MAX_STEPS", 300)
+    system, state = _moving("fixed_dual_arm", seed=2, momentum=None)
+    pd = cd.control.JointPD(system, state.q + 0.2, 400.0, 40.0)
+    with _deadline(120):
+        tr = cd.simulate(system, state, duration=5.0, dt=1e-3, controller=pd, method="rk45",
+                         control_period=1e-3)
+    assert tr.status == "diverged" and "too fast to follow" in tr.message
+    assert "more than 300 steps" in tr.message and "joint rates up to" in tr.message
+    assert tr.t[-1] < 0.1 and np.all(np.isfinite(tr.q))

@@ -16,6 +16,12 @@ from coopdyn.simulation import integrators as _int
 from coopdyn.simulation.projection import PROJECTION_FAILED, closure_error_max, project_state
 
 
+MAX_STEPS = 10_000
+"""Steps the error-controlled integrator may take in one output interval ``dt``. A motion that
+needs more (joint rates growing without bound in an unstable loop, say) stops the run with
+status ``TOO_FAST`` ("diverged") instead of crawling on at steps of nanoseconds."""
+
+
 def stage_status(fd_status: int, allow_redundant: bool) -> int:
     """The step status a forward-dynamics status gives (the rule of
     :func:`~coopdyn.simulation.integrators.rk4_segment_into`)."""
@@ -58,8 +64,8 @@ def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol)
     weights (what integrating ``Ẇ = τ·q̇ + V_bᵀ f_b`` with the state would give, without
     letting ``W`` into the error control, which would change the steps). A non-finite value in
     any evaluation ends the step with status NAN (scipy would otherwise shrink a NaN step
-    forever), and the forward-dynamics status of every stage of an accepted step follows
-    ``rk4_step``'s rule.
+    forever), more than :data:`MAX_STEPS` steps with status TOO_FAST, and the
+    forward-dynamics status of every stage of an accepted step follows ``rk4_step``'s rule.
     """
     from scipy.integrate import DOP853, RK45   # imported on first use: a quarter second saved
     m = system.model
@@ -82,6 +88,7 @@ def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol)
     W = W_abs = 0.0
     thrust = False
     y = x
+    taken = 0
     while True:
         calls = []                             # (ẋ, power, fd status, thrust) per evaluation
 
@@ -98,6 +105,9 @@ def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol)
             solver = solver_class(fun, a, y, b, rtol=rtol, atol=atol)
             start = calls[0]                   # at (a, y); the initial-step probe follows
             while solver.status == "running":
+                taken += 1
+                if taken > MAX_STEPS:
+                    return x, _int.TOO_FAST, k1, a_o, f_e, f0, W, W_abs, thrust
                 calls.clear()
                 solver.step()
                 if solver.status == "failed":

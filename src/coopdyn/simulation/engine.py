@@ -24,6 +24,7 @@ from coopdyn.kinematics import forward_kinematics
 from coopdyn.simulation import arguments as _args
 from coopdyn.simulation import divergence as _div
 from coopdyn.simulation import integrators as _int
+from coopdyn.simulation import adaptive as _adaptive
 from coopdyn.simulation.adaptive import adaptive_run, stage_status
 from coopdyn.simulation.diagnostics import row_diagnostics
 from coopdyn.simulation.profile import WrenchProfile, profile_value
@@ -476,6 +477,13 @@ def _fault_message(run, controller, wfun, failure_tol) -> str:
         source = "the base_wrench callable" if controller is None else \
             "the controller" if wfun is None else "the controller or the base_wrench callable"
         return f"{source} returned a non-finite base_wrench at t = {t:.6g} s"
+    if run.status == _int.TOO_FAST:
+        n = (run.X.shape[1] - 13) // 2
+        rate = float(np.abs(run.X[r, 13 + n:]).max(initial=0.0))
+        return (f"the motion became too fast to follow in the step from t = {t:.6g} s: the "
+                f"integrator took more than {_adaptive.MAX_STEPS} steps in it, with joint rates up to "
+                f"{rate:.3g} rad/s or m/s (an unstable control loop, e.g. gains too high for the "
+                "control period, or a singularity)")
     if run.status == _int.CLOSURE and failure_tol is not None:
         return (f"the closure error exceeded failure_tol ({failure_tol:g} rad, m) in the step "
                 f"from t = {t:.6g} s, with projection off (the trajectory ends before it)")

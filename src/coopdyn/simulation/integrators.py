@@ -30,7 +30,8 @@ NAN = 1
 CLOSURE = 2
 SINGULAR = 3
 CONTROLLER = 4
-STATUS_NAMES = ("ok", "nan", "closure", "singular", "controller")
+TOO_FAST = 5      # rk45/dop853: the step budget of one output interval spent (adaptive.py)
+STATUS_NAMES = ("ok", "nan", "closure", "singular", "controller", "diverged")
 NONFINITE_INPUT = -1  # derivative status: the state or the inputs held NaN or inf
 
 

@@ -50,7 +50,8 @@ class Trajectory:
     not restore the closure, or without projection its error passed ``failure_tol``;
     ``"singular"``; ``"controller"``: a compiled controller returned arrays of the wrong size;
     ``"diverged"``: the energy balance broke, or a free-floating run's momentum drifted,
-    :mod:`coopdyn.simulation.divergence`; ``"error"``:
+    :mod:`coopdyn.simulation.divergence`, or rk45/dop853 needed more than
+    :data:`~coopdyn.simulation.adaptive.MAX_STEPS` steps in one output interval; ``"error"``:
     a user callable raised, and the trajectory came with the exception, see
     :func:`~coopdyn.simulate`).
     message : a one-line diagnostic when ``status != "ok"``.
