@@ -110,6 +110,14 @@ def first_drifting_row(system, momentum: np.ndarray, kinetic_energy: np.ndarray,
     return Watch(system.total_mass).drift(momentum, kinetic_energy, tolerance)
 
 
+def balance_error(kinetic_energy: np.ndarray, potential_energy: np.ndarray, work: np.ndarray,
+                  E0: float | None = None) -> np.ndarray:
+    """``|E − E₀|`` (rows,) J of ``E = T + V − W`` (kinetic, potential, work done, all (rows,)
+    J); ``E0`` defaults to the first row's."""
+    E = kinetic_energy + potential_energy - work
+    return np.abs(E - (E[0] if E0 is None else E0))
+
+
 def energy_balance(kinetic_energy: np.ndarray, potential_energy: np.ndarray, work: np.ndarray,
                    work_abs: np.ndarray, *, E0: float | None = None, V0: float | None = None,
                    scale0: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -117,8 +125,7 @@ def energy_balance(kinetic_energy: np.ndarray, potential_energy: np.ndarray, wor
     play up to each row (see the module docstring). kinetic_energy T, potential_energy V, work
     W done on the system, work_abs ``∫ |power| dt``, all (rows,) J. ``E0``, ``V0`` (default:
     the first row's) and ``scale0`` carry a run's earlier rows (:class:`Watch`)."""
-    E = kinetic_energy + potential_energy - work
-    error = np.abs(E - (E[0] if E0 is None else E0))
+    error = balance_error(kinetic_energy, potential_energy, work, E0)
     V0 = potential_energy[0] if V0 is None else V0
     scale = np.maximum(scale0, np.maximum.accumulate(np.maximum.reduce([
         np.maximum(kinetic_energy, 0.0), np.abs(potential_energy - V0), np.abs(work_abs)])))

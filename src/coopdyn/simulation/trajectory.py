@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from coopdyn._atomic import atomic_write, atomic_write_text
+from coopdyn.simulation.divergence import balance_error
 
 _ARRAYS = ("t", "q", "qd", "qdd", "base_position", "base_quaternion", "base_twist", "base_acc",
            "payload_pose", "payload_twist", "momentum", "kinetic_energy", "closure_error", "tau",
@@ -114,8 +115,9 @@ class Trajectory:
     def energy_balance_error(self) -> np.ndarray:
         """(T,) J: ``|E(t) − E(t₀)|`` of ``E = kinetic + potential − work`` (zero in an exact run,
         whatever the base mode; :mod:`coopdyn.simulation.divergence`)."""
-        E = self.kinetic_energy + self.potential_energy - self.work
-        return np.abs(E - E[0]) if len(self) else E
+        if not len(self):
+            return np.zeros(0)
+        return balance_error(self.kinetic_energy, self.potential_energy, self.work)
 
     def closure_error_norm(self) -> np.ndarray:
         """(T,) largest absolute closure error over arms and components (rad or m)."""
