@@ -142,6 +142,50 @@ def test_a_nan_on_a_redundant_start_stops_the_adaptive_integrators():
         assert ok.ok and ok.closure_error_norm().max() <= 1e-9
 
 
+def _poisoned_trials(monkeypatch, poisoned):
+    """Make ``derivative_power`` (scipy's evaluations) return a NaN ẋ on the calls of each
+    output interval for which ``poisoned(k)`` holds, ``k`` counted from 1 after the interval's
+    first derivative (``derivative``); calls 1 and 2 are the solver's start and its probe."""
+    count = [0]
+    first, power = integrators.derivative, integrators.derivative_power
+
+    def derivative(*args):
+        count[0] = 0
+        return first(*args)
+
+    def derivative_power(*args):
+        count[0] += 1
+        zd, st, p, finite, pushed = power(*args)
+        if poisoned(count[0]):
+            zd = np.full_like(zd, np.nan)
+            finite = False
+        return zd, st, p, finite, pushed
+    monkeypatch.setattr(integrators, "derivative", derivative)
+    monkeypatch.setattr(integrators, "derivative_power", derivative_power)
+
+
+@pytest.mark.parametrize("method", ["rk45", "dop853"])
+def test_a_nan_in_a_rejected_trial_step_does_not_stop_an_adaptive_run(method, monkeypatch):
+    """Before: a non-finite evaluation inside a trial step stopped the run with status nan,
+    although scipy would have rejected that trial and retried it shorter."""
+    system, state = _moving(seed=3)
+    ref = cd.simulate(system, state, duration=0.2, dt=0.02, method=method, rtol=1e-9)
+    _poisoned_trials(monkeypatch, lambda k: k == 4)      # inside each interval's first step
+    tr = cd.simulate(system, state, duration=0.2, dt=0.02, method=method, rtol=1e-9)
+    assert ref.ok and tr.ok and len(tr) == len(ref) == 11
+    assert np.abs(tr.q - ref.q).max() < 1e-7 and np.abs(tr.q - ref.q).max() > 0.0
+
+
+@pytest.mark.parametrize("method", ["rk45", "dop853"])
+def test_an_adaptive_step_that_only_meets_nans_stops_with_status_nan(method, monkeypatch):
+    system, state = _moving(seed=3)
+    _poisoned_trials(monkeypatch, lambda k: k >= 3)      # every trial, however short
+    with _deadline(60):
+        tr = cd.simulate(system, state, duration=0.2, dt=0.02, method=method)
+    assert tr.status == "nan" and len(tr) == 1
+    assert tr.message == "a non-finite value appeared in the step from t = 0 s"
+
+
 def test_the_adaptive_stage_rule_is_rk4s():
     rule = adaptive.stage_status
     assert rule(integrators.NONFINITE_INPUT, True) == integrators.NAN

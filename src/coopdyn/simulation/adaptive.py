@@ -62,9 +62,11 @@ def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol)
     Returns what ``rk4_step`` does: ``(x_next, status, ẋ, payload_acc, ee_f, base wrench at t,
     dW, dW_abs, thrust)``. The work ``dW`` (J) is integrated with the method's own stages and
     weights (what integrating ``Ẇ = τ·q̇ + V_bᵀ f_b`` with the state would give, without
-    letting ``W`` into the error control, which would change the steps). A non-finite value in
-    any evaluation ends the step with status NAN (scipy would otherwise shrink a NaN step
-    forever), more than :data:`MAX_STEPS` steps with status TOO_FAST, and the
+    letting ``W`` into the error control, which would change the steps). A non-finite
+    evaluation inside a trial step rejects that trial (scipy retries it shorter); one in the
+    initial-step probe, or a step that shrinks below scipy's minimum, ends the step with status
+    NAN (a NaN initial step would shrink forever), more than :data:`MAX_STEPS` steps with
+    status TOO_FAST, and the
     forward-dynamics status of every stage of an accepted step follows ``rk4_step``'s rule.
     """
     from scipy.integrate import DOP853, RK45   # imported on first use: a quarter second saved
@@ -91,18 +93,23 @@ def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol)
     taken = 0
     while True:
         calls = []                             # (ẋ, power, fd status, thrust) per evaluation
+        probing = [True]                       # inside the solver's constructor
 
         def fun(s, z, a=a, b=b):
             f = wrench(a, b, s)
             zd, st, power, finite, pushed = _int.derivative_power(m.bodies, m.arms, m.system, z,
                                                                  tau, f, kp, kd)
             if st == _int.NONFINITE_INPUT or not finite:
-                raise _NonFinite
+                if probing[0]:                 # a NaN initial step would never shrink
+                    raise _NonFinite
+                zd[:] = np.nan                 # a trial step: its error is NaN, scipy rejects
+                return zd                      # and shrinks it (fails below its minimum step)
             calls.append((zd, power, st, pushed))
             return zd
 
         try:
             solver = solver_class(fun, a, y, b, rtol=rtol, atol=atol)
+            probing[0] = False
             start = calls[0]                   # at (a, y); the initial-step probe follows
             while solver.status == "running":
                 taken += 1
