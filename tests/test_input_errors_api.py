@@ -145,6 +145,54 @@ def test_batch_quaternions_are_held_to_the_state_tolerance(servicer):
     assert batch(quat).regular.all()
 
 
+def _batch_arguments(st, n, rows=3):
+    X = np.tile(st.vector, (rows, 1))
+    return dict(base_position=X[:, 0:3], base_quaternion=X[:, 3:7], base_twist=X[:, 7:13],
+                q=X[:, 13:13 + n], qd=X[:, 13 + n:], tau=np.zeros((rows, n)))
+
+
+def test_a_batch_names_the_argument_at_fault(servicer):
+    """Before: a 1-D q beside 3-row arrays set the batch size to 1 and blamed base_position,
+    and a NaN named its row but not its argument."""
+    s, st = servicer
+    n = s.n_joints
+    args = _batch_arguments(st, n)
+    with pytest.raises(ValueError, match=r"^q must have shape \(3, n\), got \(14,\)$"):
+        cd.forward_dynamics_batch(s, **{**args, "q": st.q})
+    with pytest.raises(ValueError, match=r"^tau must have shape \(3, 14\), got \(14,\)$"):
+        cd.forward_dynamics_batch(s, **{**args, "tau": np.zeros(n)})
+    for name, row in (("tau", 2), ("qd", 1), ("base_twist", 0)):
+        bad = {k: v.copy() for k, v in args.items()}
+        bad[name][row, -1] = np.nan
+        with pytest.raises(ValueError, match=rf"\(rows \[{row}\]\): {name} contains NaN"):
+            cd.forward_dynamics_batch(s, **bad)
+    one = {k: v[0] for k, v in args.items()}                  # a single state as vectors
+    assert cd.forward_dynamics_batch(s, **one).qdd.shape == (1, n)
+
+
+@pytest.mark.parametrize("value, words", [(1j, "complex numbers"), ("abc", "'abc'"),
+                                          (None, "type NoneType")])
+def test_arguments_that_are_not_real_numbers_are_named(servicer, value, words):
+    """Before: complex arguments lost their imaginary part with only a ComplexWarning, and text
+    gave NumPy's message, which names no argument."""
+    s, st = servicer
+    n = s.n_joints
+    tau = np.zeros(n) + value if isinstance(value, complex) else value
+    calls = [("tau", lambda: cd.forward_dynamics(s, st, tau)),
+             ("qdd", lambda: cd.inverse_dynamics(s, st, tau)),
+             ("ee_wrenches", lambda: cd.internal_wrenches(
+                 s, st, np.zeros((2, 6)) + value if isinstance(value, complex) else value)),
+             ("tau", lambda: cd.forward_dynamics_batch(s, **{**_batch_arguments(st, n),
+                                                              "tau": np.tile(tau, (3, 1))
+                                                              if isinstance(value, complex)
+                                                              else value}))]
+    for name, call in calls if value is not None else calls[:2] + calls[3:]:  # None: no wrenches
+        with pytest.raises(TypeError, match=f"^{name} must be an array of real numbers, got {words}"):
+            call()
+    with pytest.raises(ValueError, match="State.q must be a vector of numbers, got complex"):
+        st.replace(q=st.q + 1j)
+
+
 def test_arm_indices_may_be_numpy_integers(servicer):
     s, _ = servicer
     assert s.joint_slice(np.int64(1)) == s.joint_slice(1) == s.joint_slice(s.arm_names[1])

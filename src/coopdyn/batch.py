@@ -2,7 +2,9 @@
 
 The states are packed into the kernels' (N, 13 + 2n) state vectors (:func:`state_vectors`)
 and evaluated by :mod:`coopdyn.algorithms.batch` with ``numba.prange``, each row by the
-kernel :func:`~coopdyn.forward_dynamics` calls.
+kernel :func:`~coopdyn.forward_dynamics` calls. The two are compiled separately, with
+reassociation allowed (:mod:`coopdyn._jit`), so a row equals the single call to rounding,
+not bit for bit (1e-13 relative where the grasps are regular).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import numpy as np
 
 from coopdyn.algorithms import constrained as _fd
 from coopdyn.dynamics import _nonfinite
-from coopdyn.state import UNIT_QUATERNION_TOLERANCE
+from coopdyn.state import UNIT_QUATERNION_TOLERANCE, real_array
 
 
 class ForwardDynamicsBatch(tuple):
@@ -61,7 +63,7 @@ class ForwardDynamicsBatch(tuple):
 
 def _batch(name: str, value, rows: int, width: int) -> np.ndarray:
     """``value`` as a (rows, width) float64 C array; one row may be given as a (width,) vector."""
-    a = np.ascontiguousarray(value, dtype=np.float64)
+    a = np.ascontiguousarray(real_array(name, value))
     if rows == 1 and a.shape == (width,):
         a = a.reshape(1, width)
     if a.shape != (rows, width):
@@ -80,22 +82,27 @@ def state_vectors(base_position, base_quaternion, base_twist, q, qd) -> np.ndarr
     Each quaternion must have unit norm to :class:`~coopdyn.State`'s tolerance; it is then
     normalised exactly.
     """
-    q = np.atleast_2d(np.asarray(q, dtype=np.float64))
-    if q.ndim != 2:
-        raise ValueError(f"q must have shape (N, n), got {q.shape}")
-    N, n = q.shape
+    given = {"base_position": base_position, "base_quaternion": base_quaternion,
+             "base_twist": base_twist, "q": q, "qd": qd}
+    arrays = {k: real_array(k, v) for k, v in given.items()}
+    N = max((a.shape[0] for a in arrays.values() if a.ndim == 2), default=1)
+    q = arrays["q"]
+    if q.ndim != 2 and not (N == 1 and q.ndim == 1):
+        raise ValueError(f"q must have shape ({N}, n), got {q.shape}")
+    n = q.shape[-1]
+    q = _batch("q", q, N, n)
     X = np.empty((N, 13 + 2 * n))
-    X[:, 0:3] = _batch("base_position", base_position, N, 3)
-    quat = _batch("base_quaternion", base_quaternion, N, 4)
+    X[:, 0:3] = _batch("base_position", arrays["base_position"], N, 3)
+    quat = _batch("base_quaternion", arrays["base_quaternion"], N, 4)
     norm = np.linalg.norm(quat, axis=1, keepdims=True)
     off = np.flatnonzero(~(np.abs(norm[:, 0] - 1.0) <= UNIT_QUATERNION_TOLERANCE))
     if off.size:
         raise ValueError(f"base_quaternion must have unit norm: row {off[0]} has norm "
                          f"{norm[off[0], 0]:.9g}")
     X[:, 3:7] = quat / norm
-    X[:, 7:13] = _batch("base_twist", base_twist, N, 6)
+    X[:, 7:13] = _batch("base_twist", arrays["base_twist"], N, 6)
     X[:, 13:13 + n] = q
-    X[:, 13 + n:] = _batch("qd", qd, N, n)
+    X[:, 13 + n:] = _batch("qd", arrays["qd"], N, n)
     return X
 
 
@@ -120,10 +127,18 @@ def forward_dynamics_batch(system, base_position, base_quaternion, base_twist, q
     _batch_kernels().forward_batch(m.bodies, m.arms, m.system, X, T, F, out)
     status = out[:, -1]
     if np.any(status == _fd.STATUS_NONFINITE):
-        raise _nonfinite(f"forward_dynamics_batch (rows {np.flatnonzero(status == _fd.STATUS_NONFINITE)[:5].tolist()})")
+        rows = np.flatnonzero(status == _fd.STATUS_NONFINITE)
+        raise _nonfinite(f"forward_dynamics_batch (rows {rows[:5].tolist()})",
+                         **_inputs(X[rows], m.n_joints), tau=T[rows], base_wrench=F[rows])
     if np.any(status == _fd.STATUS_SINGULAR_MASS):
         raise np.linalg.LinAlgError("forward_dynamics_batch: a joint-space inertia is not positive definite")
     return ForwardDynamicsBatch(out, m.n_joints, m.n_arms)
+
+
+def _inputs(X, n: int) -> dict[str, np.ndarray]:
+    """The state arguments of :func:`state_vectors` in the packed rows ``X``, by name."""
+    return {"base_position": X[:, 0:3], "base_quaternion": X[:, 3:7], "base_twist": X[:, 7:13],
+            "q": X[:, 13:13 + n], "qd": X[:, 13 + n:]}
 
 
 def _batch_kernels():

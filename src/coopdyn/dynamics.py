@@ -29,7 +29,7 @@ from coopdyn.algorithms import inverse as _id
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import rnea as _rnea
 from coopdyn.algorithms.payload import grasp_map_into
-from coopdyn.state import State, check_state, check_vector, require_payload
+from coopdyn.state import State, check_state, check_vector, real_array, require_payload
 
 _NONE6 = np.zeros((0, 6))
 
@@ -128,7 +128,7 @@ def _ee(system, value, *, name: str = "ee_wrenches", read_only: bool = False) ->
     :func:`~coopdyn.state.check_vector`."""
     if value is None:
         return _NONE6
-    f = np.asarray(value, dtype=np.float64)
+    f = real_array(name, value)
     if f.shape != (system.n_arms, 6):
         raise ValueError(f"{name} must have shape ({system.n_arms}, 6), got {f.shape}")
     flags = f.flags

@@ -20,7 +20,8 @@ from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import payload as _pay
 from coopdyn.model.compiled import REVOLUTE
 from coopdyn.state import (
-    State, check_count, check_positive, check_state, check_vector, require_payload,
+    State, check_count, check_positive, check_state, check_vector, real_array,
+    require_payload,
 )
 
 _NO_XI = np.zeros((0, 6))
@@ -62,7 +63,7 @@ def _frames(system, state: State) -> _Frames:
 def _prescribed(system, prescribed_motion) -> np.ndarray:
     if prescribed_motion is None:
         return _NO_XI
-    xi = np.ascontiguousarray(prescribed_motion, dtype=np.float64)
+    xi = np.ascontiguousarray(real_array("prescribed_motion", prescribed_motion))
     if xi.shape != (system.n_joints, 6):
         raise ValueError(f"prescribed_motion must have shape ({system.n_joints}, 6), got {xi.shape}")
     if not np.all(np.isfinite(xi)):

@@ -22,10 +22,9 @@ def _vector(name: str, value, size: int | None) -> np.ndarray:
     """``value`` as a float64 vector (a view when it already is one), its shape checked."""
     if value is None:
         raise ValueError(f"State.{name} is required")
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ValueError(f"State.{name} must be a vector of numbers, got {value!r:.80}") from None
+    a = value if type(value) is np.ndarray and value.dtype is _F64 else float_array(value)
+    if a is None:
+        raise ValueError(f"State.{name} must be a vector of numbers, got {_not_real(value)}")
     if a.ndim != 1 or (size is not None and a.shape[0] != size):
         raise ValueError(f"State.{name} must have shape ({'n' if size is None else size},), "
                          f"got {a.shape}")
@@ -109,7 +108,7 @@ class State:
         """The state of a packed vector ``[p_b (3), quat_b (4), V_b (6), q (n), q̇ (n)]``, checked
         as :class:`State` checks its fields (the quaternion of unit norm within
         :data:`UNIT_QUATERNION_TOLERANCE`, then normalised)."""
-        x = np.asarray(x, dtype=np.float64)
+        x = real_array("State.from_vector: x", x)
         if x.ndim != 1 or x.shape[0] < 13 or (x.shape[0] - 13) % 2:
             raise ValueError(f"a state vector has 13 + 2n entries, got shape {x.shape}")
         n = (x.shape[0] - 13) // 2
@@ -174,8 +173,7 @@ def check_vector(name: str, value, size: int, *, finite: bool = True,
     ``read_only=True``: the kernel takes it as a read-only input (``Entry(inputs=...)``), so a
     read-only array passes without a copy; otherwise kernels take writeable C arrays.
     """
-    a = value if type(value) is np.ndarray and value.dtype is _F64 else \
-        np.ascontiguousarray(value, dtype=np.float64)
+    a = real_array(name, value)
     if a.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got {a.shape}")
     flags = a.flags
@@ -217,11 +215,37 @@ def unit_norm(name: str, quat: np.ndarray) -> float:
 
 
 def float_array(value) -> np.ndarray | None:
-    """``value`` as a fresh writeable float64 C array, or None when it holds no numbers."""
+    """``value`` as a fresh writeable float64 C array, or None when it does not hold real
+    numbers (complex ones included: their imaginary part would be lost)."""
+    if value is None:                    # NumPy would make it a NaN
+        return None
     try:
+        if np.iscomplexobj(value):
+            return None
         return np.array(value, dtype=np.float64, order="C")
     except (TypeError, ValueError):
         return None
+
+
+def real_array(name: str, value) -> np.ndarray:
+    """Boundary conversion of the argument ``name``: a float64 array (``value`` itself when it
+    is one), else TypeError naming it (text, complex numbers, ragged lists, None)."""
+    if type(value) is np.ndarray and value.dtype is _F64:
+        return value
+    a = float_array(value)
+    if a is None:
+        raise TypeError(f"{name} must be an array of real numbers, got {_not_real(value)}")
+    return a
+
+
+def _not_real(value) -> str:
+    """What a value that :func:`float_array` refused holds, for a message."""
+    try:
+        if np.iscomplexobj(value):
+            return "complex numbers"
+    except (TypeError, ValueError):
+        pass
+    return f"{value!r:.60}" if isinstance(value, str) else f"type {type(value).__name__}"
 
 
 def described(value) -> str:

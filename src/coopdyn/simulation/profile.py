@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from coopdyn._jit import jit
+from coopdyn.state import float_array
 
 HOLD = 0
 LINEAR = 1
@@ -61,11 +62,11 @@ class WrenchProfile:
 
 
 def _numbers(name: str, value) -> np.ndarray:
-    try:
-        return np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise TypeError(f"WrenchProfile.{name} must be an array of numbers, got "
-                        f"{value!r}") from None
+    a = float_array(value)
+    if a is None:
+        raise TypeError(f"WrenchProfile.{name} must be an array of real numbers, got "
+                        f"{value!r:.80}")
+    return a
 
 
 @jit
