@@ -16,8 +16,8 @@ from tests.reference.pinocchio_dynamics import (
 from tests.reference.pinocchio_closed import PinocchioConstrained
 from tests.reference.pinocchio_model import build_reference
 from tests.pinocchio_checks import fused_reference, pin_resultant
-from tests.systems import CONFIGS, assert_rel, make_case, random_description
-from tests.urdf_cases import CASE_NAMES, build_case
+from tests.systems import CONFIGS, assert_rel, make_case, random_description, random_pose
+from tests.urdf_cases import CASE_NAMES, build_case, describe, make_urdf_case, panda_arm, ur5_arm
 
 GRAVITY = [False, True]
 CASES = [(seed, cfg, g) for seed in range(2) for cfg in CONFIGS for g in GRAVITY]
@@ -144,6 +144,23 @@ def test_forward_dynamics_against_kkt(case):
         assert_rel(free.base_acc, base_acc0, what="base acc, free-floating")
         assert_rel(free.payload_acc, payload_world_acceleration(
             case.ref, case.pin_q, case.pin_v, a0), what="payload acc, free-floating")
+
+
+def test_a_stiff_four_arm_system_against_the_refined_kkt():
+    """Two Pandas and two UR5s on a heavy base at 30 rad/s, under gravity: without refinement
+    the reference KKT solve was itself off by 1e-9 in the torques it implies (found by a
+    helper's fuzzing); refined, coopdyn agrees with it to 1e-12."""
+    rng = np.random.default_rng(900)
+    mount = lambda: random_pose(rng, 0.6)  # noqa: E731
+    arms = [panda_arm("p0", mount()), ur5_arm("u0", mount(), random_pose(rng, 0.2)),
+            panda_arm("p1", mount()), ur5_arm("u1", mount())]
+    case = make_urdf_case(rng, describe(rng, arms, base="heavy", gravity=True), speed=30.0)
+    tau = np.random.default_rng(2).normal(size=case.system.n_joints) * 5.0
+    a, lam = _pin_closed(case, tau, np.zeros(6))
+    _, qdd, _ = case.ref.split_velocity(a)
+    assert_rel(cd.forward_dynamics(case.system, case.state, tau).qdd, qdd, what="qdd")
+    inv = cd.inverse_dynamics(case.system, case.state, qdd, internal_wrenches=lam)
+    assert_rel(inv.tau, tau, what="tau back from the reference's accelerations")
 
 
 def test_forward_dynamics_against_constraint_dynamics(case):

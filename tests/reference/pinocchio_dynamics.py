@@ -60,7 +60,8 @@ def closed_chain_kkt(ref, q, v, tau_pin):
     """Dense KKT solve: ``(a (nv,), λ (m, 6) as coopdyn [n; f] world at each EE)``.
 
     Uses a least-squares solve, so redundant grasps give the least-norm multipliers
-    (the accelerations are unique either way).
+    (the accelerations are unique either way), refined three times: on stiff systems (a heavy
+    base, 4 arms, fast rates) the plain solve is off by 1e-8, which would fail a correct result.
     """
     model, data = ref.model, ref.data
     H = pin.crba(model, data, q)
@@ -82,6 +83,8 @@ def closed_chain_kkt(ref, q, v, tau_pin):
     KKT = np.block([[H, Jc.T], [Jc, np.zeros((k, k))]])
     rhs = np.concatenate([tau_pin - nle, -np.concatenate(bias)])
     sol = np.linalg.lstsq(KKT, rhs, rcond=1e-13)[0]
+    for _ in range(3):                   # iterative refinement; corrections stay least-norm
+        sol += np.linalg.lstsq(KKT, rhs - KKT @ sol, rcond=1e-13)[0]
     lam = sol[model.nv:].reshape(-1, 6)
     return sol[:model.nv], np.concatenate([lam[:, 3:], lam[:, :3]], axis=1)
 
