@@ -235,6 +235,108 @@ def test_a_fault_in_the_last_controller_call_is_handled_like_any_other():
     assert info.value.trajectory.status == "error" and len(info.value.trajectory) == 10
 
 
+def test_a_system_error_from_a_controller_keeps_the_trajectory_as_any_exception_does():
+    """Before: SystemError (which C extensions raise) was taken for a Ctrl-C surfacing from a
+    kernel and re-raised bare, without the trajectory so far."""
+    system, state = _moving()
+    n = system.n_joints
+    kept = []
+    for error in (RuntimeError("from Python"), SystemError("from C")):
+        def raiser(t, s, error=error):
+            if t >= 0.005:
+                raise error
+            return np.zeros(n), None
+        with pytest.raises(type(error)) as info:
+            cd.simulate(system, state, duration=0.02, dt=1e-3, controller=raiser)
+        kept.append(info.value.trajectory)
+    assert all(tr.status == "error" for tr in kept) and "SystemError raised at t = 0.005 s" in kept[1].message
+    assert np.array_equal(kept[0].t, kept[1].t) and np.array_equal(kept[0].q, kept[1].q)
+
+
+def test_a_compiled_controller_of_the_wrong_size_at_the_last_instant_stops_the_run():
+    """Before: the final row's call went through the Python check and raised ValueError, where
+    any earlier instant gave status controller."""
+    import numba
+    system, state = _moving()
+    n = system.n_joints
+    late = numba.njit(lambda t, x: (np.zeros(n if t < 0.0195 else n + 1), np.zeros(6)))
+    tr = cd.simulate(system, state, duration=0.02, dt=1e-3, controller=late)
+    assert tr.status == "controller" and "wrong size at t = 0.02 s" in tr.message
+    assert len(tr) == 20 and tr.t[-1] == pytest.approx(0.019)
+
+
+@pytest.mark.parametrize("method", ["rk4", "rk45"])
+def test_ctrl_c_from_a_controller_keeps_the_completed_steps_between_saved_rows(method):
+    """Before: with save_every > 1 an interrupt dropped the completed steps after the last row
+    on the saving grid, which an exception at the same instant keeps."""
+    system, state = _moving()
+    n = system.n_joints
+    kept = []
+    for error in (RuntimeError("x"), KeyboardInterrupt()):
+        def ctrl(t, s, error=error):
+            if t >= 0.0105:
+                raise error
+            return np.full(n, 0.3), None
+        try:
+            kept.append(cd.simulate(system, state, duration=0.03, dt=1e-3, controller=ctrl,
+                                    save_every=7, method=method))
+        except RuntimeError as err:
+            kept.append(err.trajectory)
+    assert kept[1].status == "interrupted" and kept[1].message == "interrupted at t = 0.01 s"
+    assert np.allclose(kept[1].t, [0.0, 0.007, 0.010]) and np.array_equal(kept[0].q, kept[1].q)
+
+
+def test_ctrl_c_after_the_final_row_is_counted_keeps_it_at_the_end_time(monkeypatch):
+    """Before: the off-grid final row was dropped and the row before it took the label t = T."""
+    system, state = _moving()
+    ref = cd.simulate(system, state, duration=0.01, dt=1e-3, save_every=3)
+
+    def interrupt(*args):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(engine, "stage_status", interrupt)      # right after the final row
+    tr = cd.simulate(system, state, duration=0.01, dt=1e-3, save_every=3)
+    assert tr.status == "interrupted" and np.array_equal(tr.t, ref.t) and tr.t[-1] == 0.01
+    assert np.array_equal(tr.q, ref.q)
+
+
+def test_ctrl_c_amid_an_adaptive_row_write_drops_the_mixed_row(monkeypatch):
+    """The adaptive loop writes rows from Python: a Ctrl-C amid the writes of step 8 leaves its
+    row, shared with step 7's (save_every = 3), half overwritten; the rows before are kept."""
+    system, state = _moving()
+    ref = cd.simulate(system, state, duration=0.02, dt=1e-3, method="rk45", save_every=3)
+    step = adaptive._adaptive_step
+
+    class Interrupting:                    # Ctrl-C as NumPy reads it into the row
+        def __array__(self, dtype=None, copy=None):
+            raise KeyboardInterrupt
+
+    def interrupted(system, x, t, *args):
+        out = step(system, x, t, *args)
+        return out[:4] + (Interrupting(),) + out[5:] if t >= 0.0075 else out
+    monkeypatch.setattr(adaptive, "_adaptive_step", interrupted)
+    tr = cd.simulate(system, state, duration=0.02, dt=1e-3, method="rk45", save_every=3)
+    assert tr.status == "interrupted" and np.allclose(tr.t, [0.0, 0.003, 0.006])
+    assert np.array_equal(tr.q, ref.q[:3])
+
+
+def test_meta_names_the_controller_and_the_hold_of_a_wrench_callable():
+    import functools
+    system, state = _moving()
+    n = system.n_joints
+
+    def my_controller(t, s, gain=0.0):
+        return np.full(n, gain), None
+    for controller, name in ((my_controller, "my_controller"),
+                             (functools.partial(my_controller, gain=0.1), "my_controller"),
+                             (lambda t, s: (np.zeros(n), None), "<lambda>"),
+                             (cd.control.JointPD(system, state.q, 1.0, 0.1), "JointPD")):
+        tr = cd.simulate(system, state, duration=0.004, dt=1e-3, controller=controller)
+        assert tr.meta["controller"] == name
+    tr = cd.simulate(system, state, duration=0.01, dt=1e-3, control_period=5e-3,
+                     base_wrench=lambda t: np.zeros(6))
+    assert tr.meta["controller"] is None and tr.meta["control_period"] == pytest.approx(5e-3)
+
+
 # -- 4. the energy balance checks every base mode ------------------------------------------
 def test_a_fixed_base_run_that_breaks_down_is_cut_before_its_garbage_rows():
     """fixed_dual_arm, a 50 N·m step at 0.1 s, dt = 10 ms: before, rows with a kinetic energy

@@ -38,9 +38,11 @@ def adaptive_run(system, run, x, k0, dt, steps, tau, fb, profile, opts, method, 
         x_next, status, xd, a_o, f_e, f0, dW, dW_abs, thrust = _adaptive_step(
             system, x, k * dt, dt, tau, fb, profile, opts, method, rtol, atol)
         r = run.slot(k)
+        run.writing = True                    # a Ctrl-C until the count leaves row r mixed
         run.X[r], run.XD[r], run.AO[r], run.FE[r], run.FB[r] = x, xd, a_o, f_e, f0
         run.WK[r] = run.work[:2]
         run.work[3] = i + 1                                # steps recorded, for a cut run
+        run.writing = False
         if status != _int.OK:
             return i + 1, status, x
         run.work[0] += dW

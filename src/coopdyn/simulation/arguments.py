@@ -32,6 +32,11 @@ def real_numbers(what: str, value, t: float) -> None:
                         f"{name} values ({kind})")
 
 
+class WrongSize(ValueError):
+    """A controller returned arrays of the wrong size (internal: in the compiled loop's mode the
+    run stops with status ``"controller"``, as inside the loop)."""
+
+
 def controller_output(controller, t, state, n):
     """``controller(t, state)`` checked: ``(tau (n,), base_wrench (6,))`` as fresh arrays."""
     out = controller(t, state)
@@ -44,7 +49,7 @@ def controller_output(controller, t, state, n):
     tau = float_array(out[0])
     fb = np.zeros(6) if out[1] is None else float_array(out[1])
     if tau is None or fb is None or tau.shape != (n,) or fb.shape != (6,):
-        raise ValueError(f"the controller returned tau of {described(out[0])} and base_wrench of "
+        raise WrongSize(f"the controller returned tau of {described(out[0])} and base_wrench of "
                          f"{'None' if out[1] is None else described(out[1])} at t = {t:.6g} s; "
                          f"expected ({n},) and (6,) or None")
     return tau, fb

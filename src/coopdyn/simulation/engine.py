@@ -11,6 +11,7 @@ balance of :mod:`coopdyn.simulation.divergence` checks the accuracy of every run
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 import time
 from typing import Callable
@@ -117,6 +118,7 @@ class _Run:
         self.chunk = 0                            # the first step of the chunk being run
         self.status = _int.OK
         self.interrupted = False
+        self.writing = False                       # a row written but its step not yet counted
         self.diverging = False                     # stopped early: the checks found a breakdown
         self.watch = _div.Watch(system.total_mass)  # the checks, fed the final rows as they come
         self.error = ""                            # what a user callable raised, with its time
@@ -240,7 +242,8 @@ def simulate(system, state: State, duration: float = 10.0, dt: float = 1e-3,
     kp, kd = _baumgarte(baumgarte, dt)
     x0, opts = _initial(system, state, kp, kd, projection, projection_tol, failure_tol)
     meta = dict(system=system.name, method=method, dt=dt, duration=duration, steps=n_steps,
-                control_period=every * dt if controller is not None else None,
+                control_period=every * dt if controller is not None or profile[3] is not None
+                else None,                       # the hold of a controller or wrench callable
                 projection=projection, baumgarte=[kp, kd], controller=_controller_name(controller))
     # an error-controlled integrator is as accurate as asked: its tolerance bounds the checks'
     adaptive = 0.0 if method == "rk4" else 1e3 * rtol
@@ -258,15 +261,16 @@ def simulate(system, state: State, duration: float = 10.0, dt: float = 1e-3,
         x = _loop(system, run, x0, dt, n_steps, every, controller, profile, opts, progress,
                   method, rtol, atol, tolerances)
         if run.status == _int.OK and not run.diverging:
-            _final_row(system, run, x, controller, profile, opts, on_schedule=n_steps % every == 0)
-    except (KeyboardInterrupt, SystemError) as err:
-        # Ctrl-C that lands while a kernel runs surfaces as a SystemError caused by it
-        if not isinstance(err, KeyboardInterrupt) and not _interrupted(err):
-            raise
+            _final_row(system, run, x, controller, profile, opts, on_schedule=n_steps % every == 0,
+                       inside=_inside(controller, method, profile))
+    except KeyboardInterrupt:
         run.interrupted = True
         run.cut()
     except Exception as err:
         run.cut()
+        if isinstance(err, SystemError) and _interrupted(err):
+            run.interrupted = True     # Ctrl-C landing while a kernel runs surfaces so
+            return trajectory()
         t = run.time(run.rows)
         run.error = f"{type(err).__name__} raised at t = {t:.6g} s: {err}"
         _keep_with(err, trajectory(), t)
@@ -309,9 +313,15 @@ def _keep_with(err: Exception, trajectory: Trajectory, t: float) -> None:
 
 
 def _controller_name(controller) -> str | None:
+    """The function's name (through ``functools.partial``), or a controller object's class."""
     if controller is None:
         return None
-    return controller.py_func.__name__ if is_compiled(controller) else type(controller).__name__
+    if is_compiled(controller):
+        return controller.py_func.__name__
+    if isinstance(controller, functools.partial):
+        return _controller_name(controller.func)
+    name = getattr(controller, "__name__", None)
+    return name if isinstance(name, str) else type(controller).__name__
 
 
 def _interrupted(err: BaseException) -> bool:
@@ -355,13 +365,19 @@ def _command(controller, t, x, n, wfun, fixed):
     return tau, np.zeros(6) if fixed else fb
 
 
+def _inside(controller, method, profile) -> bool:
+    """Whether the controller runs inside the compiled loop: a compiled one, with RK4 and no
+    base_wrench callable."""
+    return is_compiled(controller) and method == "rk4" and profile[3] is None
+
+
 def _loop(system, run, x, dt, n_steps, every, controller, profile, opts, progress, method,
           rtol, atol, tolerances):
     """Chunks of whole control periods: a Python controller is called once per period with
     the steps compiled in between; a compiled one runs inside the compiled loop. Every
     ``CHUNK`` steps the rows so far are checked (:func:`_broken_down`): a run that has broken
     down stops there, not at its end or its fault."""
-    inside = is_compiled(controller) and method == "rk4" and profile[3] is None
+    inside = _inside(controller, method, profile)
     if inside:                                                      # outputs checked once, here
         _command(controller, 0.0, x, system.model.n_joints, None, system.model.fixed_base)
     span = every * max(1, CHUNK // every) if inside else every
@@ -434,23 +450,33 @@ def _compiled_chunk(system, run, x, k, dt, steps, every, controller, profile, op
                         ) from None
 
 
-def _final_row(system, run, x, controller, profile, opts, *, on_schedule: bool):
+def _final_row(system, run, x, controller, profile, opts, *, on_schedule: bool, inside: bool):
     """Accelerations and wrenches at the last state, at ``t = duration``: under a new command
     when ``t`` is a control instant, else under the one held since the last instant. Its
-    status follows the steps' rule (a NaN command stops the run with status nan)."""
+    status follows the steps' rule (a NaN command stops the run with status nan; with the
+    controller ``inside`` the compiled loop, a command of the wrong size with status
+    controller)."""
     m = system.model
     wt, wv, wmode, wfun = profile
     n = m.n_joints
     t = run.duration
-    tau, fb = _command(controller, t, x, n, wfun, m.fixed_base) if on_schedule else \
-        (run.command[:n].copy(), run.command[n:].copy())
+    try:
+        tau, fb = _command(controller, t, x, n, wfun, m.fixed_base) if on_schedule else \
+            (run.command[:n].copy(), run.command[n:].copy())
+    except _args.WrongSize:
+        if not inside:
+            raise
+        run.status = _int.CONTROLLER
+        return
     f0 = profile_value(wt, wv, wmode, t) + fb
     k1, a_o, f_e, s = _int.derivative(m.bodies, m.arms, m.system, x, tau, f0, opts["kp"],
                                       opts["kd"])
     r = run.slot(run.rows)
+    run.writing = True
     run.X[r], run.XD[r], run.AO[r], run.FE[r], run.FB[r], run.TAU[r] = x, k1, a_o, f_e, f0, tau
     run.WK[r] = run.work[:2]
     run.rows += 1
+    run.writing = False
     run.status = stage_status(s, opts["allow_redundant"])
 
 
@@ -495,11 +521,13 @@ def _trajectory(system, run, controller, wfun, meta, tolerances) -> Trajectory:
     n = m.n_joints
     rows = run.rows
     T = run.slot(rows - 1) + 1 if rows else 0
-    if rows and run.interrupted and (rows - 1) % run.every:
-        # Ctrl-C may land between a step's row writes and its count (the adaptive loop runs
-        # in Python): the last step's row is shared with the next one's, so keep the saved
-        # rows before it
+    final = rows == run.n_steps + 1
+    if rows and run.writing and (rows - 1) % run.every:
+        # Ctrl-C landed between a step's row writes and its count (in the adaptive loop or
+        # the final row, which run in Python): the last counted step's row is shared with the
+        # one being written, so keep the saved rows before it
         T = (rows - 1) // run.every + 1
+        final = False
     steps = np.minimum(np.arange(T) * run.every, rows - 1)
     X, XD, FE = run.X[:T], run.XD[:T], run.FE[:T]
     run.diagnose(system, T)
@@ -507,7 +535,7 @@ def _trajectory(system, run, controller, wfun, meta, tolerances) -> Trajectory:
     pose, twist, P, KE, PE = d.pose[:T], d.twist[:T], d.P[:T], d.KE[:T], d.PE[:T]
     closure, internal = d.closure[:T], d.internal[:T]
     t = steps * run.dt
-    if rows == run.n_steps + 1:
+    if final:
         t[-1] = run.duration                      # not n_steps * dt, which may miss it by an ulp
     reference = np.full((T, 4, 4), np.nan)
     if controller is not None and hasattr(controller, "reference"):
@@ -573,7 +601,7 @@ def _cut(system, traj: Trajectory, work_abs: np.ndarray, thrust: bool,
         last = State(base_position=traj.base_position[k - 1],
                      base_quaternion=traj.base_quaternion[k - 1],
                      base_twist=traj.base_twist[k - 1], q=traj.q[k - 1], qd=traj.qd[k - 1])
-        period = traj.meta["control_period"]
+        period = traj.meta["control_period"] if traj.meta["controller"] is not None else None
         if which == 0:
             drift = float(np.linalg.norm(traj.momentum[k, 3:] - traj.momentum[0, 3:]))
             message = _div.drift_message(system, t, drift, last, period)
