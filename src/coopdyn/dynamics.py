@@ -260,8 +260,10 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
         reacts when ``base_acc`` is None (default zero).
     Returns ``(qdd (n,) rad/s² or m/s², base_acc (6,) base frame, rad/s² and m/s²)``. Raises
     ValueError if the arms cannot follow (least-squares residual above 1e-8 of the largest
-    term of the demand: the payload, velocity and base accelerations the grasps need), or for
-    ``base_acc`` together with ``base_wrench``. A fixed base ignores both.
+    term of the demand: the payload, velocity and base accelerations the grasps need; the
+    grasp Jacobian's singular values below 1e-5 of its largest count as zero, so a system
+    conditioned worse than that is refused too), or for ``base_acc`` together with
+    ``base_wrench``. A fixed base ignores both.
     """
     check_state(system, state)
     require_payload(system, "consistent_accelerations")
@@ -284,7 +286,9 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     residual, demand = out.item(n + 6), out.item(n + 7)
     if residual > 1e-8 * demand:
         raise ValueError(f"consistent_accelerations: the arms cannot give the payload this "
-                         f"acceleration (residual {residual:.3g})")
+                         f"acceleration (residual {residual:.3g} of a demand of {demand:.3g}; "
+                         "the grasp Jacobian's singular values below 1e-5 of its largest count "
+                         "as zero, so a badly conditioned system is refused too)")
     return out[:n], out[n:n + 6]
 
 
