@@ -60,6 +60,32 @@ def test_a_file_that_is_not_utf8_is_named(tmp_path):
     one_error_line(invoke("check", binary), f"{binary}: not valid UTF-8 text (byte 0x80 at")
 
 
+# -- 1b. YAML 1.1 forms -----------------------------------------------------------------------------
+@pytest.mark.parametrize("line, words", [
+    ("simulation: {duration: 0.005, projection: no}",
+     "simulation.projection: must be true or false (got the string 'no')"),
+    ("simulation: {duration: 0.005, projection: on}", "(got the string 'on')"),
+    ("simulation: {duration: '1:00'}", "simulation.duration: must be a number (got the string '1:00')"),
+    ("simulation: {duration: 1:00}", "simulation.duration: must be a number (got the string '1:00')"),
+    ("simulation: {duration: 2024-01-01}", "simulation.duration: must be a number"),
+    ("description: !!binary aGk=", "not valid YAML: could not determine a constructor for the tag"),
+    ("description: !!timestamp 2024-01-01", "line 2"),
+])
+def test_yaml_1_1_forms_are_not_read_as_booleans_numbers_or_bytes(tmp_path, line, words):
+    """Before: PyYAML's YAML 1.1 read yes/no/on/off as booleans, 1:00 as 60 (base 60), 010 as
+    8 (octal) and dates as dates, and one !!binary value made validation lax for the file."""
+    path = write(tmp_path / "s.yaml", f"system: dual_arm_servicer\n{line}\n")
+    for command in ("check", "run"):
+        one_error_line(invoke(command, path), words)
+
+
+def test_yaml_numbers_follow_yaml_1_2(tmp_path):
+    from coopdyn.model.schema import read_document
+    path = write(tmp_path / "s.yaml", "a: 010\nb: 1e-3\nc: -.inf\nd: true\ne: 12\nf: ~\n")
+    assert read_document(path) == {"a": 10.0, "b": 1e-3, "c": float("-inf"), "d": True, "e": 12,
+                                   "f": None}
+
+
 # -- 2. duplicate keys -----------------------------------------------------------------------------
 def test_duplicate_keys_are_rejected_with_their_line(tmp_path):
     path = write(tmp_path / "dup.yaml", "system: dual_arm_servicer\nsimulation: {duration: 0.1}\n"
@@ -444,6 +470,20 @@ def test_a_file_that_cannot_be_written_is_named_after_the_table(tmp_path, monkey
                                                  "No space left on device")
     assert "payload position error" in r.stdout and "Traceback" not in r.output
     assert not list(out.glob("*.tmp")) and not list(out.glob(".*.tmp"))
+
+
+def test_a_picture_that_cannot_be_written_keeps_the_others(tmp_path):
+    """Before: the GIF failing after the plots were drawn left them out of the run's files, so
+    the stale-file sweep deleted them, unannounced."""
+    out = tmp_path / "out"
+    (out / cli_run.GIF_NAME).mkdir(parents=True)          # a folder where the GIF goes
+    r = invoke("run", "--duration", "0.05", "--out", out)
+    assert r.exit_code == cli_app.EXIT_OUTPUT, r.output
+    assert r.stderr.strip().splitlines()[-1].startswith(f"error: cannot write {out / cli_run.GIF_NAME}")
+    listed = json.loads((out / "summary.json").read_text())["files"]
+    for name in cli_run.PLOT_NAMES:
+        assert (out / name).is_file() and name in listed
+    assert cli_run.GIF_NAME not in listed
 
 
 def test_temporary_files_a_killed_run_left_are_removed(tmp_path):

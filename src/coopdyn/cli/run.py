@@ -153,9 +153,16 @@ def _writers(scenario, traj, summary, out: Path, wanted: set) -> list[Callable]:
             return [path]
         return write
 
+    def pictures(files: list[Path]) -> list[Path]:
+        try:
+            return _pictures(scenario, traj, out, wanted)
+        except Exception as err:      # the pictures drawn before the failure are kept, listed
+            files += [p for paths in getattr(err, "finished", ()) for p in paths]
+            raise
+
     steps = [data_file(key) for key in DATA_NAMES if key in wanted]
     if wanted & {"plots", "gif"}:
-        steps.append(lambda files: _pictures(scenario, traj, out, wanted))
+        steps.append(pictures)
     return steps
 
 
@@ -196,10 +203,14 @@ def run_side_by_side(tasks: list[Callable[[], list[Path]]]) -> list[list[Path]]:
     A fork shares everything already loaded (no re-import, nothing pickled but the
     result). The children only draw: they must not call parallel (OpenMP) kernels, which
     are not fork-safe. An exception in a child is raised here as a RuntimeError (its
-    traceback is attached as a note, shown with ``--debug``).
+    traceback is attached as a note, shown with ``--debug``). The exception raised carries
+    the results of the tasks that finished as its ``finished`` attribute.
     """
+    results: list[list[Path]] = []
     if len(tasks) < 2 or _cores() < 2 or "fork" not in multiprocessing.get_all_start_methods():
-        return [task() for task in tasks]
+        for task in tasks:
+            results.append(_finishing(task, results))
+        return results
     ctx = multiprocessing.get_context("fork")
     children = []
     for task in tasks[1:]:
@@ -208,7 +219,7 @@ def run_side_by_side(tasks: list[Callable[[], list[Path]]]) -> list[list[Path]]:
         child.start()
         send.close()
         children.append((child, receive))
-    results = [tasks[0]()]
+    results.append(_finishing(tasks[0], results))
     for child, receive in children:
         try:
             status, value = receive.recv()
@@ -216,13 +227,25 @@ def run_side_by_side(tasks: list[Callable[[], list[Path]]]) -> list[list[Path]]:
             status, value = "error", ("the worker process died", "")
         child.join()
         if status == "write-error":
-            raise WriteError(*value)
-        if status == "error":
+            err = WriteError(*value)
+        elif status == "error":
             err = RuntimeError(f"drawing failed in a worker process: {value[0]}")
             err.add_note(value[1])
-            raise err
-        results.append(value)
+        else:
+            results.append(value)
+            continue
+        err.finished = results
+        raise err
     return results
+
+
+def _finishing(task: Callable[[], list[Path]], finished: list[list[Path]]) -> list[Path]:
+    """``task()``; an exception it raises carries ``finished`` (the results so far)."""
+    try:
+        return task()
+    except Exception as err:
+        err.finished = finished
+        raise
 
 
 def _cores() -> int:

@@ -49,11 +49,24 @@ class UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-# YAML 1.2 floats: PyYAML (YAML 1.1) reads ``1e-3`` and ``1.0e9`` as strings
-UniqueKeyLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?([0-9][0-9_]*(\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."))
+# Plain scalars by YAML 1.2's core schema, not PyYAML's YAML 1.1: ``yes``, ``no``, ``on`` and
+# ``off`` stay text (only true/false are booleans), ``1:00`` is not base 60 nor ``010`` octal
+# (it is 10), dates stay text, and ``1e-3`` is a number (YAML 1.1 reads it as text)
+UniqueKeyLoader.yaml_implicit_resolvers = {}
+for _tag, _pattern, _first in (
+        ("null", r"~|null|Null|NULL|", ["~", "n", "N", ""]),
+        ("bool", r"true|True|TRUE|false|False|FALSE", list("tTfF")),
+        ("int", r"[-+]?(?:0|[1-9][0-9]*)", list("-+0123456789")),
+        ("float", r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+                  r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN)", list("-+0123456789.")),
+        ("merge", r"<<", ["<"])):
+    UniqueKeyLoader.add_implicit_resolver(f"tag:yaml.org,2002:{_tag}",
+                                          re.compile(f"^(?:{_pattern})$"), _first)
+# and only values JSON has: an explicit !!binary, !!timestamp, !!set, !!omap or !!pairs is an
+# error (PyYAML's "could not determine a constructor"), not bytes or dates that fail later
+UniqueKeyLoader.yaml_constructors = {
+    tag: f for tag, f in yaml.SafeLoader.yaml_constructors.items()
+    if tag not in {f"tag:yaml.org,2002:{t}" for t in ("binary", "timestamp", "set", "omap", "pairs")}}
 
 
 def _unique_pairs(pairs: list) -> dict:
