@@ -21,6 +21,7 @@ from coopdyn.cli import app as cli_app
 from coopdyn.cli import run as cli_run
 from coopdyn.cli.app import EXIT_INPUT, EXIT_INTERRUPTED, app
 from coopdyn.cli.scenario import build_scenario
+from coopdyn.cli.summary import summarize
 from tests.test_cli import invoke, servicer_scenario, write
 
 FEW_STEPS = "0.005"
@@ -277,6 +278,49 @@ def test_unclosed_grasps_name_the_model_when_the_scenario_sets_no_joints(tmp_pat
         line = one_error_line(invoke(command, scenario),
                               f"error: {model.resolve()}: {field}: the grasps do not close")
         assert "initial.joints" not in line
+
+
+def test_unclosed_grasps_name_the_model_when_the_scenario_asks_for_home(tmp_path):
+    """Before: ``initial: {joints: home}`` blamed the scenario's initial.joints."""
+    model = _far_model(tmp_path, True)
+    scenario = write(tmp_path / "s.yaml", {"system": "far.yaml", "initial": {"joints": "home"}})
+    one_error_line(invoke("check", scenario), f"error: {model.resolve()}: home: the grasps do not close")
+
+
+# -- 8b. runs the machine cannot hold, rates that overflow ------------------------------------------
+def test_a_run_too_large_for_memory_is_bad_input_for_check_and_run(tmp_path):
+    """Before: check said ok, and run gave an internal error naming save_every, leaving an
+    empty results folder."""
+    path = write(tmp_path / "s.yaml", short(simulation={"duration": 1.0e6, "dt": 1.0e-6}))
+    for command in ("check", "run"):
+        args = ("--out", tmp_path / "out") if command == "run" else ()
+        one_error_line(invoke(command, path, *args), "simulation.duration: 1e+06 s at dt 1e-06 s",
+                       "rows", "GB of memory: raise outputs.sample_period or simulation.dt")
+    assert not (tmp_path / "out").exists()
+    one_error_line(invoke("run", "--duration", "1e7", "--out", tmp_path / "out"),
+                   "--duration: 1e+07 s at dt 0.001 s")
+
+
+@pytest.mark.parametrize("initial, field", [
+    ({"base": {"twist": [1.0e200, 0, 0, 0, 0, 0]}}, "initial"),
+    ({"momentum": [1.0e300, 0, 0, 0, 0, 0]}, "initial.momentum")])
+def test_initial_rates_whose_energy_overflows_are_bad_input(tmp_path, initial, field):
+    """Before: the run faulted before its first row and the summary of no rows crashed."""
+    path = write(tmp_path / "s.yaml", short(initial=initial))
+    for command in ("check", "run"):
+        one_error_line(invoke(command, path), f"{field}: the initial rates are too large: the "
+                       "kinetic energy is inf J")
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    with pytest.raises(ValueError, match="the initial rates are too large"):
+        cd.simulate(system, state.replace(base_twist=[1e200, 0, 0, 0, 0, 0]), 0.01)
+
+
+def test_the_summary_of_a_run_without_rows_has_only_its_facts():
+    s = build_scenario(short(), Path("s.yaml"))
+    traj = cd.simulate(s.system, s.state, duration=0.002, dt=1e-3).slice(slice(0, 0))
+    summary = summarize(s, traj)
+    assert summary.rows == () and len(traj) == 0
 
 
 # -- 9. no wrapping off a terminal -----------------------------------------------------------------

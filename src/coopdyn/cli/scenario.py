@@ -26,6 +26,7 @@ from coopdyn.cli.joints import arm_values
 from coopdyn.model.errors import ModelError
 from coopdyn.model.schema import parse_description, read_document, resolve_paths, user_path
 from coopdyn.spatial import rotation_to_quat, rpy_to_rotation
+from coopdyn.simulation.engine import run_storage, storage_problem
 
 MODEL_SUFFIXES = (".yaml", ".yml", ".json")
 
@@ -122,9 +123,24 @@ def build_scenario(document: dict, path: Path, *, duration: float | None = None)
         if duration is not None:
             spec = _override_duration(spec, duration)
         scenario = _build(spec, path)
+        _check_storage(scenario, "simulation.duration" if duration is None else "--duration")
         return dataclasses.replace(scenario, warnings=warnings + scenario.warnings)
     except ModelError as err:
         raise err.located(source=err.source or source) from None
+
+
+def _check_storage(scenario: Scenario, field: str) -> None:
+    """ModelError at ``field`` when the rows the run keeps would not fit in memory (what
+    :func:`coopdyn.simulate` refuses), so ``check`` finds it too."""
+    settings = scenario.settings
+    steps = schema.whole_steps(settings["duration"], settings["dt"], field)
+    rows, size = run_storage(scenario.system, steps, settings["save_every"])
+    problem = storage_problem(size)
+    if problem is not None:
+        raise ModelError(f"{settings['duration']:g} s at dt {settings['dt']:g} s keeps {rows} "
+                         f"rows, about {size / 1e9:.3g} GB, {problem}: raise "
+                         "outputs.sample_period or simulation.dt, or shorten the run",
+                         field=field)
 
 
 def path_warnings(spec: schema.ScenarioFile) -> tuple[str, ...]:
@@ -236,9 +252,9 @@ def _base_pose(base: schema.InitialBase) -> tuple[np.ndarray, np.ndarray]:
 
 def closure_blame(spec: schema.ScenarioFile, system: cd.System) -> tuple[str | None, str]:
     """``(file, field)`` to name when the grasps do not close at the start: the scenario's
-    ``initial.joints`` if it gives them, else the model's ``home`` (``payload.grasps``
-    when the model has no home); file None: the scenario file."""
-    if "joints" in spec.initial.model_fields_set:
+    ``initial.joints`` if it gives them (not as ``home``), else the model's ``home``
+    (``payload.grasps`` when the model has no home); file None: the scenario file."""
+    if "joints" in spec.initial.model_fields_set and spec.initial.joints != "home":
         return None, "initial.joints"
     if isinstance(spec.system, dict):
         return None, f"system.{home_field(system)}"
@@ -273,7 +289,13 @@ def initial_state(initial: schema.Initial, system: cd.System,
     if initial.momentum is not None:
         twist = cd.base_twist_from_momentum(system, state, np.array(initial.momentum, float))
         state = state.replace(base_twist=twist)
-    return cd.project_velocity(system, state), closure
+    state = cd.project_velocity(system, state)
+    energy = cd.kinetic_energy(system, state)
+    if not np.isfinite(energy):
+        field = "initial.momentum" if initial.momentum is not None else "initial"
+        raise ModelError(f"the initial rates are too large: the kinetic energy is {energy:g} J "
+                         "(it overflows)", field=field)
+    return state, closure
 
 
 def close_grasps(system: cd.System, state: cd.State, field: str) -> tuple[cd.State, Closure]:

@@ -184,6 +184,8 @@ def summarize(scenario, traj: cd.Trajectory) -> Summary:
     """The summary rows of ``traj``, a run of ``scenario`` (:class:`~coopdyn.cli.scenario.Scenario`)."""
     system = scenario.system
     rows: list[Row] = []
+    if len(traj) == 0:           # a run that faulted before its first row: the run facts only
+        return Summary(title=scenario.title, rows=(), run=run_facts(scenario, traj))
     if system.has_payload:
         rows += _payload_rows(traj)
     if not system.fixed_base:

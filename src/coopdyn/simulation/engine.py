@@ -21,7 +21,7 @@ import numpy as np
 
 from coopdyn._jit import is_compiled
 from coopdyn.dynamics import check_baumgarte, forward_dynamics
-from coopdyn.kinematics import forward_kinematics
+from coopdyn.kinematics import forward_kinematics, kinetic_energy
 from coopdyn.simulation import arguments as _args
 from coopdyn.simulation import divergence as _div
 from coopdyn.simulation import integrators as _int
@@ -91,10 +91,8 @@ class _Run:
         n, na = m.n_joints, m.n_arms
         nx = 13 + 2 * n
         self.every, self.n_steps, self.dt, self.duration = save_every, n_steps, dt, duration
-        rows = self.slot(n_steps) + 1
-        # the buffers below, the diagnostics of the saved rows, and the Trajectory's own copies
-        per_row = 8 * ((2 * nx + 6 + 6 * na + 6 + n + 2) + (47 + 12 * na) + (79 + 4 * n + 18 * na))
-        problem = _too_large(rows * per_row)
+        rows, size = run_storage(system, n_steps, save_every)
+        problem = storage_problem(size)
         try:
             if problem is None:
                 self.X = np.empty((rows, nx))
@@ -110,7 +108,7 @@ class _Run:
         if problem is not None:
             raise ValueError(
                 f"duration {duration:g} s at dt {dt:g} s is {n_steps} steps; with save_every = "
-                f"{save_every} that keeps {rows} rows, about {rows * per_row / 1e9:.3g} GB, "
+                f"{save_every} that keeps {rows} rows, about {size / 1e9:.3g} GB, "
                 f"{problem}: raise save_every, or dt, or shorten the duration") from None
         self.command = np.zeros(m.n_joints + 6)   # the held [tau; base wrench] of the last call
         self.work = np.zeros(4)   # [W, ∫|power| dt] (J), 1.0 once thrust acted, steps in chunk
@@ -167,7 +165,18 @@ class _RowDiagnostics:
         self.done = 0
 
 
-def _too_large(size: int) -> str | None:
+def run_storage(system, n_steps: int, save_every: int) -> tuple[int, int]:
+    """``(rows, bytes)`` a run of ``n_steps`` keeping every ``save_every``-th step holds: its
+    buffers, the diagnostics of the saved rows, and the Trajectory's own copies."""
+    m = system.model
+    n, na = m.n_joints, m.n_arms
+    nx = 13 + 2 * n
+    rows = (n_steps + save_every - 1) // save_every + 1
+    per_row = 8 * ((2 * nx + 6 + 6 * na + 6 + n + 2) + (47 + 12 * na) + (79 + 4 * n + 18 * na))
+    return rows, rows * per_row
+
+
+def storage_problem(size: int) -> str | None:
     """Why ``size`` bytes cannot be held (more than the machine's memory), or None."""
     try:
         memory = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
@@ -297,6 +306,10 @@ def _initial(system, state, kp, kd, projection, projection_tol, failure_tol):
                              f"error {rate:.3g} > failure_tol {failure_tol:g}) and projection is "
                              "off; call coopdyn.project_velocity first")
     start = unpack_state(x0, m.n_joints)
+    energy = kinetic_energy(system, start)
+    if not np.isfinite(energy):
+        raise ValueError(f"the initial rates are too large: the kinetic energy is {energy:g} J "
+                         "(it overflows)")
     opts = dict(kp=kp, kd=kd, project=projection, proj_tol=projection_tol, fail_tol=failure_tol,
                 allow_redundant=not forward_dynamics(system, start, np.zeros(m.n_joints)).regular)
     return x0, opts
