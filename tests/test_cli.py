@@ -394,11 +394,14 @@ def test_check_fails_on_grasps_that_cannot_close(tmp_path):
     assert r.exit_code == EXIT_INPUT
     assert "DO NOT CLOSE" in r.stdout
     assert r.stderr.startswith(f"error: {model}: home: the grasps do not close")
+    # the default scenario asks for the model's home (joints: home): the model is named
     scenario = write(tmp_path / "s.yaml", servicer_scenario(system="far.yaml"))
     r = invoke("check", scenario)
     assert r.exit_code == EXIT_INPUT and "DO NOT CLOSE" in r.stdout
-    assert r.stderr.startswith(f"error: {scenario}: initial.joints: the grasps do not close")
-    r = invoke("run", scenario)
+    assert r.stderr.startswith(f"error: {model}: home: the grasps do not close")
+    given = servicer_scenario(system="far.yaml")
+    given["initial"]["joints"] = {a: [0.1] * 7 for a in ("left", "right")}
+    r = invoke("run", write(tmp_path / "s2.yaml", given))
     assert r.exit_code == EXIT_INPUT and "initial.joints: the grasps do not close" in r.stderr
 
 
