@@ -491,8 +491,58 @@ def test_a_turn_over_half_a_revolution_is_a_warning(tmp_path):
         "waypoints": [{"t": 0.5, "rpy": [0.0, 0.0, 4.71]}]}})
     r = invoke("check", write(tmp_path / "turn.yaml", doc))
     assert r.exit_code == 0, r.output
-    assert "warning: controller.path.waypoints[0].rpy: an angle over 180° is reached the short " \
-        "way round" in r.stdout
+    assert "warning: controller.path.waypoints[0].rpy: an angle change over 180° from the start " \
+        "is reached the short way round" in r.stdout
+    # between two waypoints (before: only each against the start was checked)
+    doc["controller"]["path"]["waypoints"] = [{"t": 0.5, "rpy": [0.0, 0.0, 2.0]},
+                                              {"t": 1.0, "rpy": [0.0, 0.0, -2.0]}]
+    r = invoke("check", write(tmp_path / "back.yaml", doc))
+    assert r.exit_code == 0, r.output
+    assert "warning: controller.path.waypoints[1].rpy: an angle change over 180° from the " \
+        "previous waypoint" in r.stdout
+
+
+def test_a_short_squeeze_wrench_gives_the_length_it_needs(tmp_path):
+    """Before: only the first missing item of the union member was kept: 'needs 4'."""
+    doc = short(controller={"type": "payload_tracking", "squeeze": [[0, 0, 0]],
+                            "path": {"waypoints": [{"t": 1}]}})
+    one_error_line(invoke("check", write(tmp_path / "s.yaml", doc)),
+                   "controller.squeeze[0]: has 3 values, needs 6")
+
+
+@pytest.mark.parametrize("depth, field", [(3000, ""), (400, "description[0]"), (40, "description[0]")])
+def test_deeply_nested_input_is_refused_naming_the_file(tmp_path, depth, field):
+    """Before: 3000 levels gave an internal RecursionError, 400 a JSON recursion error naming
+    no field."""
+    path = write(tmp_path / "s.yaml", f"system: dual_arm_servicer\ndescription: "
+                                      f"{'[' * depth}{']' * depth}\n")
+    line = one_error_line(invoke("check", path), f"error: {path}: {field}",
+                          "nested more than 32 levels deep")
+    assert len(line) < 300
+
+
+def test_a_misspelled_system_key_is_checked_as_the_scenario_run_reads(tmp_path):
+    """Before: check took a file without a system key but with a base block for a model."""
+    path = write(tmp_path / "s.yaml", "sytem: dual_arm_servicer\nbase: {mode: fixed}\n")
+    for command in ("check", "run"):
+        one_error_line(invoke(command, path), "system: required field is missing",
+                       "sytem: unknown key")
+
+
+def test_an_empty_file_name_is_named(tmp_path):
+    for command in ("check", "run"):
+        one_error_line(invoke(command, ""), "error: an empty name '' is not a")
+
+
+def test_tolerances_rk4_ignores_are_a_warning_and_files_are_listed_once(tmp_path):
+    r = invoke("check", write(tmp_path / "t.yaml", short(simulation={"duration": 0.01,
+                                                                    "rtol": 1e-6})))
+    assert r.exit_code == 0 and "warning: simulation.rtol: rk4 takes fixed steps" in r.stdout
+    r = invoke("check", write(tmp_path / "r.yaml", short(simulation={
+        "duration": 0.01, "rtol": 1e-6, "integrator": "rk45"})))
+    assert r.exit_code == 0 and "rk4 takes" not in r.stdout
+    one_error_line(invoke("check", write(tmp_path / "f.yaml", short(outputs={
+        "files": ["summary", "csv", "summary"]}))), "outputs.files: 'summary' is listed twice")
 
 
 # -- 13. output files, from the audit of the results folder ----------------------------------------

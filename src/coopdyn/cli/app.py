@@ -308,8 +308,10 @@ def info(debug: DebugOption = False) -> None:
         _listing(console, "example models", cd.examples.directory(), cd.examples.names())
         _listing(console, "example scenarios", scenarios.directory(), scenarios.names(),
                  default=scenarios.DEFAULT)
+        docs = Path(cd.__file__).parents[2] / "docs" / "scenarios.md"   # in a source checkout
         console.print("run one: coopdyn run <scenario name or file>; check a file: coopdyn "
-                      "check <file or name>; the scenario schema: docs/scenarios.md",
+                      "check <file or name>; the scenario schema: "
+                      + (str(docs) if docs.is_file() else "docs/scenarios.md of coopdyn's source"),
                       markup=False)
 
 

@@ -8,6 +8,7 @@ grasps close at the initial configuration (the model's ``home``, or the scenario
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,11 +54,20 @@ def check_file(ref: str | Path) -> Report:
     :attr:`Report.problem`."""
     path = shipped_path(ref, "model or scenario file", models=True) or Path(ref)
     document = read_document(path)
-    if is_scenario(document):
+    if is_scenario(document) or not _looks_like_model(document):
         return _check_scenario(document, path)
     system = cd.System.from_dict(document, source=str(path), base_dir=path.parent)
     return _closed_report(path, "model", system, cd.State.at_rest(system),
                           (None, home_field(system)))
+
+
+_MODEL_KEYS = {f.name for f in dataclasses.fields(cd.model.Description)}
+
+
+def _looks_like_model(document: dict) -> bool:
+    """A model file has arms, or at least only a model's keys: a scenario with its
+    ``system:`` key misspelled is checked as the scenario it is (as ``run`` reads it)."""
+    return "arms" in document or set(document) <= _MODEL_KEYS
 
 
 def _closed_report(path, kind, system, state, blame) -> Report:

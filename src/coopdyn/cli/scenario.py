@@ -84,6 +84,8 @@ def scenario_path(ref: str | Path | None) -> Path:
 def shipped_path(ref: str | Path, what: str, models: bool = False) -> Path | None:
     """``ref`` as a file: a path, else the name of a shipped scenario (or, with
     ``models``, of an example model); None when it is neither, ModelError for a directory."""
+    if not str(ref).strip():
+        raise ModelError(f"an empty name {str(ref)!r} is not a {what}")
     path, name = user_path(ref, source=str(ref)), str(ref)
     if path.is_file():
         return path
@@ -144,20 +146,27 @@ def _check_storage(scenario: Scenario, field: str) -> None:
 
 
 def path_warnings(spec: schema.ScenarioFile) -> tuple[str, ...]:
-    """A waypoint after the end of the run (the path is cut short), an attitude offset of more
-    than half a turn (the path turns the short way): not errors."""
+    """A waypoint after the end of the run (the path is cut short), an attitude change of more
+    than half a turn from the start or the previous waypoint (the path turns the short way),
+    a tolerance rk4 ignores: not errors."""
     path, end = getattr(spec.controller, "path", None), spec.simulation.duration
-    if path is None:
-        return ()
     notes = []
+    sim = spec.simulation
+    if sim.integrator == "rk4" and {"rtol", "atol"} & sim.model_fields_set:
+        notes.append(f"simulation.{'rtol' if 'rtol' in sim.model_fields_set else 'atol'}: "
+                     "rk4 takes fixed steps dt and ignores it (it is for rk45 and dop853)")
+    if path is None:
+        return tuple(notes)
     late = [k for k, w in enumerate(path.waypoints) if w.t > end]
     if late:
         notes.append(f"controller.path.waypoints[{late[0]}]: t = {path.waypoints[late[0]].t:g} s "
                      f"is after the end of the run ({end:g} s); the path is cut short")
-    turn = [k for k, w in enumerate(path.waypoints) if max(map(abs, w.rpy)) > np.pi]
-    if turn:
-        notes.append(f"controller.path.waypoints[{turn[0]}].rpy: an angle over 180° is reached "
-                     "the short way round (the path follows the geodesic); add waypoints for a "
+    rpy = np.array([[0.0, 0.0, 0.0]] + [w.rpy for w in path.waypoints])  # the start: no offset
+    turn = np.flatnonzero(np.abs(np.diff(rpy, axis=0)).max(axis=1) > np.pi)
+    if turn.size:
+        notes.append(f"controller.path.waypoints[{turn[0]}].rpy: an angle change over 180° "
+                     f"from the {'previous waypoint' if turn[0] else 'start'} is reached the "
+                     "short way round (the path follows the geodesic); add waypoints for a "
                      "longer turn")
     return tuple(notes)
 

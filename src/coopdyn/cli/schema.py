@@ -258,6 +258,13 @@ class Outputs(_Block):
     sample_period: Positive | None = None      # s between saved rows (default: every step)
     gif: Gif = Gif()
 
+    @model_validator(mode="after")
+    def _each_once(self):
+        twice = sorted({f for f in self.files if self.files.count(f) > 1})
+        if twice:
+            raise ModelError(f"{twice[0]!r} is listed twice", field="files")
+        return self
+
 
 # -- the whole file -----------------------------------------------------------------------
 class ScenarioFile(_Block):
@@ -328,9 +335,10 @@ def _one_per_union(errors: list[dict]) -> list[dict]:
     for base, group in unions.items():
         specific = [(e, tag) for e, tag in group
                     if len(e["loc"]) > len(base) + 1 or not _type_mismatch(e)]
-        if specific:
-            e, tag = specific[0]
-            out.append({**e, "loc": base + e["loc"][len(base) + 1:]})
+        if specific:             # every error of the first specific member (a short list's
+            first = specific[0][1]   # items are one error each)
+            out += [{**e, "loc": base + e["loc"][len(base) + 1:]} for e, tag in specific
+                    if tag == first]
         else:
             kinds = " or ".join(dict.fromkeys(_describe(tag) for _, tag in group))
             out.append({"type": "union", "loc": base, "msg": f"must be {kinds}"})

@@ -104,9 +104,37 @@ def read_document(path: str | Path) -> dict[str, Any]:
     except (yaml.YAMLError, json.JSONDecodeError) as err:
         raise ModelError(f"not valid {'JSON' if is_json else 'YAML'}: {_one_line(err)}",
                          source=str(path)) from None
+    except RecursionError:
+        raise ModelError(f"nested more than {MAX_DEPTH} levels deep", source=str(path)) from None
     if not isinstance(doc, dict):
         raise ModelError("the document must be a mapping of fields", source=str(path))
+    deep = _too_deep(doc)
+    if deep is not None:
+        raise ModelError(f"nested more than {MAX_DEPTH} levels deep", field=deep,
+                         source=str(path))
     return doc
+
+
+MAX_DEPTH = 32
+"""Lists and mappings nested deeper than this are refused (model and scenario files need
+fewer than ten levels; the validator's own limit would fail without naming the field)."""
+
+
+def _too_deep(doc: dict) -> str | None:
+    """The field path of the first value nested more than :data:`MAX_DEPTH` levels deep, or
+    None."""
+    stack = [(doc, "", 1)]
+    while stack:
+        value, path, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            return path
+        items = value.items() if isinstance(value, dict) else \
+            enumerate(value) if isinstance(value, list) else ()
+        for key, item in items:
+            if isinstance(item, (dict, list)):
+                stack.append((item, join_path(path, f"[{key}]" if isinstance(key, int) else str(key)),
+                              depth + 1))
+    return None
 
 
 def _one_line(err: Exception) -> str:
