@@ -87,6 +87,15 @@ def test_yaml_numbers_follow_yaml_1_2(tmp_path):
                                    "f": None}
 
 
+def test_a_byte_order_mark_is_read_past_in_json_as_in_yaml(tmp_path):
+    text = json.dumps(short(simulation={"duration": 0.01}))
+    for name in ("s.json", "s.yaml"):
+        path = tmp_path / name
+        path.write_bytes(b"\xef\xbb\xbf" + text.encode())
+        r = invoke("check", path)
+        assert r.exit_code == 0, r.output
+
+
 # -- 2. duplicate keys -----------------------------------------------------------------------------
 def test_duplicate_keys_are_rejected_with_their_line(tmp_path):
     path = write(tmp_path / "dup.yaml", "system: dual_arm_servicer\nsimulation: {duration: 0.1}\n"

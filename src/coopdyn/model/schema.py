@@ -87,7 +87,7 @@ def read_document(path: str | Path) -> dict[str, Any]:
     except OSError as err:
         raise ModelError(f"cannot read the file ({err.strerror or err})", source=str(path)) from None
     try:
-        text = data.decode("utf-8")
+        text = data.decode("utf-8-sig")          # a byte-order mark is not content
     except UnicodeDecodeError as err:
         raise ModelError(f"not valid UTF-8 text (byte 0x{data[err.start]:02x} at offset "
                          f"{err.start})", source=str(path)) from None
