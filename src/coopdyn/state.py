@@ -173,7 +173,7 @@ def check_vector(name: str, value, size: int, *, finite: bool = True,
     ``read_only=True``: the kernel takes it as a read-only input (``Entry(inputs=...)``), so a
     read-only array passes without a copy; otherwise kernels take writeable C arrays.
     """
-    a = real_array(name, value)
+    a = value if type(value) is np.ndarray and value.dtype is _F64 else real_array(name, value)
     if a.shape != (size,):
         raise ValueError(f"{name} must have shape ({size},), got {a.shape}")
     flags = a.flags
