@@ -358,8 +358,9 @@ def test_debug_shows_the_traceback(tmp_path):
 def test_check_a_model_with_urdf_arms_lists_arms_and_joints():
     r = invoke("check", cd.examples.path("dual_panda_servicer"))
     assert r.exit_code == 0, r.output
+    # 8.22: the fingers (2 × 15 g, off the chain) are carried by the hand
     for words in ("URDF panda.urdf", "panda_link0 → panda_hand_tcp", "panda_joint1",
-                  "panda_joint7", "base / (arms + payload) = 8.23", "grasps at the home",
+                  "panda_joint7", "base / (arms + payload) = 8.22", "grasps at the home",
                   "close", "valid model"):
         assert words in r.stdout, words
     assert r.stdout.count("panda_joint4") == 2

@@ -103,17 +103,36 @@ def test_generalized_jacobian_at_zero_momentum(name, tmp_path):
 
 # -- the chain itself ---------------------------------------------------------------------
 
-def test_panda_chain_skips_the_fingers_and_merges_the_hand():
+def test_panda_chain_locks_the_fingers_and_merges_the_hand():
+    """The finger joints are off the chain: locked at zero, their links carried by the hand
+    (before: they were dropped, mass and all; the Pinocchio twin reduces the model the same
+    way, independently)."""
     chain = urdf_chain(panda_arm("p", tip_link="panda_hand"))
     assert [j.name for j in chain.joints] == [f"p/panda_joint{i}" for i in range(1, 8)]
     last = chain.joints[-1]
-    assert last.mass == pytest.approx(0.735522 + 0.73)  # link7 + hand; link8 is massless
+    assert last.mass == pytest.approx(0.735522 + 0.73 + 2 * 0.015)  # link7, hand, fingers
     expected_tool = np.eye(4)
     c, s = np.cos(-np.pi / 4), np.sin(-np.pi / 4)
     expected_tool[:2, :2] = [[c, -s], [s, c]]
     expected_tool[2, 3] = 0.107
     assert_rel(chain.tool, expected_tool, scale=1.0, rtol=1e-15, what="tool")
     assert chain.joints[3].limits == (-3.0718, -0.0698, 2.175, 87.0)
+
+
+def test_a_moving_branch_off_the_chain_is_locked_at_zero(tmp_path):
+    """Its links join the body it hangs from, at the branch joint's zero (before: dropped)."""
+    body = (_links("a", "b", "c", "tip", massless=("tip",)) + _joint("j1", "revolute", "a", "b")
+            + _joint("jt", "fixed", "b", "tip")
+            + _joint("branch", "prismatic", "b", "c").replace(
+                "<axis", '<origin xyz="0.2 0 0"/><axis'))
+    chain = urdf_chain(cd.model.UrdfArm(name="u", urdf=_write(tmp_path, body), root_link="a",
+                                        tip_link="tip"))
+    (only,) = chain.joints
+    assert only.mass == pytest.approx(2.0) and np.allclose(only.com, [0.1, 0.0, 0.0])
+    offset = _write(tmp_path, _links("a") + '<link name="b"><inertial><origin xyz="0.1 0 0.1"/>'
+                    '<mass value="1"/></inertial></link>' + _joint("j1", "revolute", "a", "b"),
+                    "offset.urdf")            # a point mass off the axis has inertia about it
+    assert urdf_chain(cd.model.UrdfArm(name="u", urdf=offset, root_link="a", tip_link="b"))
 
 
 def test_tool_composes_after_tip_link():
@@ -238,6 +257,15 @@ REJECTIONS = {
         'lower="-1"', 'lower="nan"'), "a", "b", "urdf", ["'j1'", "non-finite <limit>"]),
     "two parents": (_links("a", "b", "c") + _joint("j1", "revolute", "a", "c")
                     + _joint("j2", "revolute", "b", "c"), "a", "c", "urdf", ["'c'", "two parent"]),
+    # before: accepted, and forward dynamics gave q̈ = 3.5e16 (a helper's review)
+    "point mass on the last axis": (
+        _links("a") + '<link name="b"><inertial><origin xyz="0 0 0.1"/><mass value="1"/>'
+        '</inertial></link>' + _joint("j1", "revolute", "a", "b"), "a", "b", "urdf",
+        ["'j1'", "'b'", "no inertia about"]),
+    # before: read as no limit (lower = upper, URDF's default, still is)
+    "inverted limits": (_links("a", "b") + _joint("j1", "revolute", "a", "b").replace(
+        'lower="-1" upper="1"', 'lower="1.5" upper="-1.5"'), "a", "b", "urdf",
+        ["'j1'", "lower 1.5 > upper -1.5"]),
 }
 
 

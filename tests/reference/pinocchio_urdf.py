@@ -1,8 +1,10 @@
 """URDF arms in the Pinocchio reference, read by Pinocchio's *own* URDF parser.
 
 ``pin.buildModelFromUrdf`` reads the file (merging fixed joints, lumping inertias and adding
-a frame per link); the joints from ``root_link`` to ``tip_link`` are then copied, with their
-placements, joint models and lumped inertias, into the reference model. Nothing here uses
+a frame per link), and ``pin.buildReducedModel`` locks every joint off the chain at the
+neutral configuration (lumping what it carries: a gripper's fingers, say); the joints from
+``root_link`` to ``tip_link`` are then copied, with their placements, joint models and lumped
+inertias, into the reference model. Nothing here uses
 coopdyn's URDF front end, so an agreement between the two is evidence, not echo.
 """
 
@@ -14,8 +16,12 @@ import pinocchio as pin
 from coopdyn.model.description import UrdfArm
 
 
-def _urdf_model(path: str) -> pin.Model:
-    return pin.buildModelFromUrdf(path)
+def _urdf_model(arm: UrdfArm) -> pin.Model:
+    """The URDF's model with every joint off the chain from root_link to tip_link locked."""
+    full = pin.buildModelFromUrdf(arm.urdf)
+    chain = set(urdf_chain_ids(full, arm.root_link, arm.tip_link))
+    locked = [j for j in range(1, full.njoints) if j not in chain]
+    return pin.buildReducedModel(full, locked, pin.neutral(full)) if locked else full
 
 
 def _body_frame(model: pin.Model, link: str) -> pin.Frame:
@@ -53,7 +59,7 @@ def pinocchio_urdf_loader(model: pin.Model, root_joint: int, mount: pin.SE3, arm
     Returns ``(joint_ids, last_joint_id, tool)``: the new joint ids base to tip, the last one,
     and the EE frame in the last joint frame (``tip_link``'s frame · ``arm.tool``).
     """
-    src = _urdf_model(arm.urdf)
+    src = _urdf_model(arm)
     root_frame = _body_frame(src, arm.root_link)
     tip_frame = _body_frame(src, arm.tip_link)
     parent, ids = root_joint, []

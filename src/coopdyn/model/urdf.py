@@ -8,23 +8,26 @@ How the chain is built:
 - The joints on the path from ``root_link`` to ``tip_link`` become the arm's joints, base to
   tip. ``revolute`` and ``continuous`` are revolute joints (``continuous`` has no position
   limit), ``prismatic`` is prismatic, ``fixed`` joints are merged away. ``floating``,
-  ``planar`` and ``mimic`` joints on the path are rejected; joints off the path (gripper
-  fingers, say) are ignored with everything they carry.
+  ``planar`` and ``mimic`` joints on the path are rejected. Joints off the path (gripper
+  fingers, say) are locked at zero: the links they carry are part of the body they hang from
+  (as Pinocchio's ``buildReducedModel`` at the neutral configuration has them).
 - A fixed joint's transform is composed into the next moving joint's placement, or, after the
   last moving joint, into the tool: ``Chain.tool`` = (fixed transforms from the last moving
   link to ``tip_link``) · ``arm.tool``.
 - Each moving body is the child link of its joint together with every link attached to it
-  through fixed joints only (on or off the path). Their inertias are lumped about the
+  through fixed joints (on or off the path) and locked joints off the path. Their inertias are lumped about the
   common COM: each ``<inertial>`` origin (xyz and rpy) is honoured, then the parallel-axis
   theorem. The links rigidly attached to ``root_link`` belong to the base: give their mass in
   the model file's ``base``.
 - A moving body whose lumped mass is zero is rejected: the joint-space inertia would be
   singular. Massless links (no ``<inertial>``, e.g. ``tool0`` or a TCP frame) are fine
-  when attached by fixed joints.
+  when attached by fixed joints. So is the last moving body when it has no inertia about its
+  joint's axis (a point mass on a revolute axis, say).
 - Each ``<inertial>`` must be positive semi-definite and keep the triangle inequality of its
   principal moments (to 1e-6 relative: printed values are rounded).
-- Limits: ``lower ≥ upper`` (URDF's default ``0, 0``) means no position limit; a missing or
-  non-positive velocity or effort means no such limit; a NaN or infinite value is rejected.
+- Limits: ``lower = upper`` (URDF's default ``0, 0``) means no position limit, and
+  ``lower > upper`` is rejected; a missing or non-positive velocity or effort means no such
+  limit; a NaN or infinite value is rejected.
 """
 
 from __future__ import annotations
@@ -54,6 +57,7 @@ def urdf_chain(arm: UrdfArm) -> Chain:
     robot = read_urdf(arm.urdf)
     parent_of, children_of = _tree(robot, arm.urdf)
     path = _path(robot, parent_of, arm)
+    on_path = {joint.name for joint in path}
     joints, T = [], np.eye(4)  # T: fixed transforms since the last moving body (or the root)
     for joint in path:
         T = T @ _origin(joint.origin)
@@ -62,7 +66,7 @@ def urdf_chain(arm: UrdfArm) -> Chain:
                              field="urdf")
         if joint.type == "fixed":
             continue
-        mass, com, inertia = _lumped(robot, children_of, joint, arm.urdf)
+        mass, com, inertia = _lumped(robot, children_of, joint, on_path, arm.urdf)
         joints.append(ChainJoint(
             name=f"{arm.name}/{joint.name}", joint_type=_MOVING[joint.type], placement=T,
             axis=_axis(joint, arm.urdf), mass=mass, com=com, inertia=inertia,
@@ -71,7 +75,24 @@ def urdf_chain(arm: UrdfArm) -> Chain:
     if not joints:
         raise ModelError(f"{arm.urdf}: no movable joint between root_link {arm.root_link!r} and "
                          f"tip_link {arm.tip_link!r}", field="tip_link")
+    _check_last_body(joints[-1], path, arm.urdf)
     return Chain(joints=tuple(joints), tool=T @ arm.tool.matrix)
+
+
+def _check_last_body(last: ChainJoint, path: list, urdf: str) -> None:
+    """The last moving body must have inertia about its revolute axis: nothing beyond it can
+    give the joint any (its joint-space inertia would be zero at every configuration)."""
+    if last.joint_type != REVOLUTE:
+        return                               # a prismatic joint moves the mass, which is > 0
+    c, a = last.com, last.axis
+    about_origin = last.inertia + last.mass * (float(c @ c) * np.eye(3) - np.outer(c, c))
+    if not float(a @ about_origin @ a) > 1e-9 * float(np.trace(about_origin)):
+        joint = next(j for j in reversed(path) if j.type != "fixed")
+        raise ModelError(f"{urdf}: joint {joint.name!r}, the last moving joint, turns link "
+                         f"{joint.child!r} (and the links fixed to it) about an axis it has no "
+                         "inertia about (a point mass on the axis?); the joint-space inertia would "
+                         "be singular: give it an <inertia>, or make the joint fixed",
+                         field="urdf")
 
 
 def read_urdf(path: str):
@@ -168,25 +189,26 @@ def _axis(joint, urdf: str) -> np.ndarray:
     return axis / norm
 
 
-def _rigid_links(link: str, children_of) -> list[tuple[str, np.ndarray]]:
-    """``(name, 4×4 pose in link's frame)`` of ``link`` and every link fixed to it."""
+def _rigid_links(link: str, children_of, on_path: set) -> list[tuple[str, np.ndarray]]:
+    """``(name, 4×4 pose in link's frame)`` of ``link`` and every link fixed to it: through
+    fixed joints, and joints off the path ``on_path`` (names), locked at zero."""
     found, stack = [], [(link, np.eye(4))]
     while stack:
         name, T = stack.pop()
         found.append((name, T))
         stack.extend((j.child, T @ _origin(j.origin)) for j in children_of.get(name, ())
-                     if j.type == "fixed")
+                     if j.type == "fixed" or j.name not in on_path)
     return found
 
 
-def _lumped(robot, children_of, joint, urdf: str):
+def _lumped(robot, children_of, joint, on_path: set, urdf: str):
     """Mass (kg), COM (3,) m and inertia (3, 3) kg·m² about the COM of the body ``joint`` moves.
 
     The body is ``joint.child`` and every link fixed to it; each link's ``<inertial>`` frame
     (xyz, rpy) is placed in the body frame and the parts are summed (parallel-axis theorem).
     """
     parts = []  # (m, c, I_c in body axes)
-    for name, T in _rigid_links(joint.child, children_of):
+    for name, T in _rigid_links(joint.child, children_of, on_path):
         inertial = robot.link_map[name].inertial
         if inertial is None:
             continue
@@ -238,9 +260,12 @@ def _limits(joint, urdf: str) -> tuple[float, float, float, float]:
     if not all(math.isfinite(v) for v in given):
         raise ModelError(f"{urdf}: joint {joint.name!r} has a non-finite <limit> value",
                          field="urdf")
-    if joint.type != "continuous" and limit.lower is not None and limit.upper is not None \
-            and limit.lower < limit.upper:
-        lower, upper = float(limit.lower), float(limit.upper)
+    if joint.type != "continuous" and limit.lower is not None and limit.upper is not None:
+        if limit.lower > limit.upper:
+            raise ModelError(f"{urdf}: joint {joint.name!r} has <limit> lower {limit.lower:g} > "
+                             f"upper {limit.upper:g}", field="urdf")
+        if limit.lower < limit.upper:
+            lower, upper = float(limit.lower), float(limit.upper)
     if limit.velocity is not None and limit.velocity > 0:
         velocity = float(limit.velocity)
     if limit.effort is not None and limit.effort > 0:
