@@ -145,6 +145,74 @@ def test_yaml_nan_is_rejected(tmp_path):
     assert info.value.field == "base.mass"
 
 
+def test_a_dict_stays_strict_whatever_it_holds():
+    """Before: one value JSON has no form for (a Decimal) made the whole dict lax, so "no" read
+    as false and "2.0" as a number."""
+    from decimal import Decimal
+    doc = copy.deepcopy(GOOD)
+    doc["base"]["mass"] = Decimal("100")                     # a real number: taken as one
+    assert cd.System.from_dict(doc).description.base.mass == 100.0
+    doc["arms"][0]["links"][0]["mass"] = "2.0"
+    with pytest.raises(cd.ModelError) as info:
+        cd.System.from_dict(doc)
+    assert info.value.field == "arms[0].links[0].mass" and "string" in info.value.problem
+    doc = copy.deepcopy(GOOD)
+    doc["payload"]["mass"] = b"5"
+    with pytest.raises(cd.ModelError, match=r"payload.mass: must be a number, text, list or "
+                                            r"mapping \(got a bytes\)"):
+        cd.System.from_dict(doc)
+
+
+def test_yaml_aliases_that_expand_past_a_million_values_are_refused(tmp_path):
+    """A few hundred bytes (each alias list holds ten of the one before) ran for minutes and
+    then ran out of memory inside the validator."""
+    lines = ["a0: &a0 [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]"]
+    lines += [f"a{k}: &a{k} [{', '.join([f'*a{k - 1}'] * 10)}]" for k in range(1, 7)]
+    f = tmp_path / "laughs.yaml"
+    f.write_text(yaml.safe_dump(GOOD) + "\n".join(lines) + "\n")
+    assert f.stat().st_size < 3000
+    with pytest.raises(cd.ModelError, match="holds more than 1000000 values once its aliases "
+                                            "are expanded"):
+        cd.load_system(f)
+
+
+@pytest.mark.parametrize("names, field, words", [
+    (("j", "j"), "arms[0].links[1].name", "duplicate joint name 'j': links[0] has it too"),
+    (("joint2", None), "arms[0].links[1].name",
+     "duplicate joint name 'joint2' (its default name): links[0] has it too")])
+def test_joint_names_are_unique_within_an_arm(names, field, words):
+    """Before: accepted, with repeated CSV columns and joint names."""
+    doc = copy.deepcopy(GOOD)
+    for link, name in zip(doc["arms"][0]["links"], names):
+        if name is not None:
+            link["name"] = name
+    with pytest.raises(cd.ModelError) as info:
+        cd.System.from_dict(doc)
+    assert info.value.field == field and words in info.value.problem
+
+
+def test_an_arm_name_holds_no_slash():
+    doc = copy.deepcopy(GOOD)
+    doc["arms"][0]["name"] = "a/b"
+    doc["payload"]["grasps"][0]["arm"] = "a/b"
+    with pytest.raises(cd.ModelError, match="arms\\[0\\].name: 'a/b' must not contain '/'"):
+        cd.System.from_dict(doc)
+
+
+def test_values_too_large_to_compute_with_and_a_fixed_base_mass_are_checked():
+    """Before: an inertia of 1e308 loaded (with an overflow warning) and forward dynamics then
+    failed; a fixed base took a negative mass (ignored, while a bad inertia was refused)."""
+    doc = copy.deepcopy(GOOD)
+    doc["arms"][0]["links"][0]["inertia"] = {"ixx": 1e308, "iyy": 1e308, "izz": 1e308}
+    with pytest.raises(cd.ModelError, match="arms\\[0\\].links\\[0\\].inertia: 1e\\+308 is too "
+                                            "large to compute with"):
+        cd.System.from_dict(doc)
+    doc = copy.deepcopy(GOOD)
+    doc["base"] = {"fixed": True, "mass": -100.0}
+    with pytest.raises(cd.ModelError, match="base.mass: must be positive"):
+        cd.System.from_dict(doc)
+
+
 def test_direct_construction_is_checked():
     from coopdyn.model import Inertia, Link, DH
     with pytest.raises(cd.ModelError, match="positive definite"):

@@ -297,6 +297,8 @@ def parse_scenario(data: Any, *, source: str | None = None) -> ScenarioFile:
     """Validate a mapping into a :class:`ScenarioFile`; raises :class:`ModelError` (file, field)."""
     try:
         return validate_strictly(_ADAPTER, data)
+    except ModelError as err:
+        raise err.located(source=source) from None
     except ValidationError as err:
         errors = merge_missing(_one_per_union(err.errors()))
         problems = list({(p.field, p.problem): p for p in

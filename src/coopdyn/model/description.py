@@ -34,6 +34,18 @@ def _require_finite(name: str, *values: float) -> None:
         raise ModelError(f"must be numbers, got {bad!r}", field=name)
     if not all(math.isfinite(v) for v in values):
         raise ModelError("must be finite numbers", field=name)
+    _require_computable(name, *values)
+
+
+LARGEST = 1e100
+"""Model values beyond this magnitude are refused: their products overflow in the dynamics."""
+
+
+def _require_computable(name: str, *values: float) -> None:
+    big = next((v for v in values if abs(v) > LARGEST), None)
+    if big is not None:
+        raise ModelError(f"{big:g} is too large to compute with (at most {LARGEST:g} in "
+                         "magnitude)", field=name)
 
 
 def _length(value) -> int | None:
@@ -62,6 +74,7 @@ def _require_positive(name: str, value: float) -> None:
         raise ModelError(f"must be a number, got {value!r}", field=name)
     if not (math.isfinite(value) and value > 0.0):
         raise ModelError(f"must be positive, got {value}", field=name)
+    _require_computable(name, value)
 
 
 def _require_type(name: str, value, kind: type | tuple[type, ...], what: str) -> None:
@@ -245,13 +258,33 @@ class Arm:
     tool: Pose = Pose()
 
     def __post_init__(self):
-        if not self.name:
-            raise ModelError("must not be empty", field="name")
+        _check_arm_name(self.name)
         if not self.links:
             raise ModelError("an arm needs at least one link", field="links")
+        seen: dict[str, int] = {}
         for i, link in enumerate(self.links):
             _require_type(f"links[{i}]", link, Link, "a Link")
+            name = link_name(link, i)
+            if name in seen:
+                default = "" if link.name else " (its default name)"
+                raise ModelError(f"duplicate joint name {name!r}{default}: links[{seen[name]}] "
+                                 "has it too", field=f"links[{i}].name")
+            seen[name] = i
         _check_poses(self)
+
+
+def link_name(link: "Link", index: int) -> str:
+    """The joint name of ``link``, the arm's link ``index`` (from 0): its ``name``, or
+    ``joint{index + 1}``."""
+    return link.name or f"joint{index + 1}"
+
+
+def _check_arm_name(name: str) -> None:
+    if not name:
+        raise ModelError("must not be empty", field="name")
+    if "/" in name:
+        raise ModelError(f"{name!r} must not contain '/': it separates the arm from the joint "
+                         "in joint names ('left/joint1')", field="name")
 
 
 def _check_poses(arm) -> None:
@@ -276,8 +309,7 @@ class UrdfArm:
     tool: Pose = Pose()
 
     def __post_init__(self):
-        if not self.name:
-            raise ModelError("must not be empty", field="name")
+        _check_arm_name(self.name)
         for name in ("urdf", "root_link", "tip_link"):
             _require_type(name, getattr(self, name), str, "a string")
         _check_poses(self)
@@ -308,7 +340,9 @@ class Base:
 
     def __post_init__(self):
         _require_vector("com", self.com)
-        if self.fixed:
+        if self.fixed:                   # ignored, but a mass given must still be one
+            if self.mass is not None:
+                _require_positive("mass", self.mass)
             return
         if self.mass is None:
             raise ModelError("a floating base needs a mass", field="mass")

@@ -6,7 +6,7 @@ import numpy as np
 
 from coopdyn.model.chain import Chain, ChainJoint
 from coopdyn.model.compiled import PRISMATIC, REVOLUTE
-from coopdyn.model.description import Arm, Limits
+from coopdyn.model.description import Arm, Limits, link_name
 
 _Z = np.array([0.0, 0.0, 1.0])
 
@@ -43,7 +43,7 @@ def dh_chain(arm: Arm) -> Chain:
     for k, link in enumerate(arm.links):
         dh = link.dh
         joints.append(ChainJoint(
-            name=f"{arm.name}/{link.name or f'joint{k + 1}'}",
+            name=f"{arm.name}/{link_name(link, k)}",
             joint_type=REVOLUTE if link.joint == "revolute" else PRISMATIC,
             placement=dh_transform(dh.alpha, dh.a, dh.d, dh.theta),
             axis=_Z,

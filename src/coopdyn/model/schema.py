@@ -7,7 +7,10 @@ or ``"500"``, a true/false field only ``true`` or ``false``.
 
 from __future__ import annotations
 
+import dataclasses
+import decimal
 import json
+import numbers
 import re
 from pathlib import Path
 from typing import Any
@@ -108,33 +111,48 @@ def read_document(path: str | Path) -> dict[str, Any]:
         raise ModelError(f"nested more than {MAX_DEPTH} levels deep", source=str(path)) from None
     if not isinstance(doc, dict):
         raise ModelError("the document must be a mapping of fields", source=str(path))
-    deep = _too_deep(doc)
-    if deep is not None:
-        raise ModelError(f"nested more than {MAX_DEPTH} levels deep", field=deep,
-                         source=str(path))
     return doc
 
 
 MAX_DEPTH = 32
 """Lists and mappings nested deeper than this are refused (model and scenario files need
 fewer than ten levels; the validator's own limit would fail without naming the field)."""
+MAX_VALUES = 1_000_000
+"""Values a document may hold once its YAML aliases are expanded (a file of a few hundred
+bytes can expand to billions; 2000 links are some 40 000)."""
+_REAL = (numbers.Real, decimal.Decimal)   # Decimal is no numbers.Real
+_PLAIN = (str, int, float, bool, type(None), np.generic, *_REAL)
 
 
-def _too_deep(doc: dict) -> str | None:
-    """The field path of the first value nested more than :data:`MAX_DEPTH` levels deep, or
-    None."""
-    stack = [(doc, "", 1)]
+def _scan(data) -> bool:
+    """Check ``data`` before validation: ModelError naming the field for nesting deeper than
+    :data:`MAX_DEPTH`, more than :data:`MAX_VALUES` values, or a value that is no number,
+    text, list or mapping. Returns True when it holds model objects (dataclass instances)."""
+    stack, count, objects = [(data, "", 0)], 0, False
     while stack:
         value, path, depth = stack.pop()
+        count += 1
+        if count > MAX_VALUES:
+            raise ModelError(f"holds more than {MAX_VALUES} values once its aliases are "
+                             "expanded")
         if depth > MAX_DEPTH:
-            return path
-        items = value.items() if isinstance(value, dict) else \
-            enumerate(value) if isinstance(value, list) else ()
+            raise ModelError(f"nested more than {MAX_DEPTH} levels deep", field=path)
+        if isinstance(value, dict):
+            items = value.items()
+        elif isinstance(value, (list, tuple, np.ndarray)):
+            items = enumerate(value) if not isinstance(value, np.ndarray) else ()
+        elif dataclasses.is_dataclass(value) and not isinstance(value, type):
+            objects = True
+            continue
+        elif isinstance(value, _PLAIN):
+            continue
+        else:
+            raise ModelError(f"must be a number, text, list or mapping (got a "
+                             f"{type(value).__name__})", field=path)
         for key, item in items:
-            if isinstance(item, (dict, list)):
-                stack.append((item, join_path(path, f"[{key}]" if isinstance(key, int) else str(key)),
-                              depth + 1))
-    return None
+            stack.append((item, join_path(path, f"[{key}]" if isinstance(key, int) else str(key)),
+                          depth + 1))
+    return objects
 
 
 def _one_line(err: Exception) -> str:
@@ -176,22 +194,24 @@ def resolve_paths(data: dict[str, Any], base_dir: Path, *, source: str | None = 
 
 # -- validating ----------------------------------------------------------------------------
 def _json_value(value):
-    """numpy arrays and scalars as plain lists and numbers (``json.dumps`` default)."""
+    """numpy arrays and scalars, and other real numbers (``Decimal``), as plain lists and
+    numbers (``json.dumps`` default)."""
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
         return value.item()
+    if isinstance(value, _REAL) and not isinstance(value, bool):
+        return float(value)
     raise TypeError(type(value).__name__)
 
 
 def validate_strictly(adapter: TypeAdapter, data: Any):
     """``adapter`` applied with pydantic's strict JSON rules (an int is a float, a bool is
-    no number, a list is a tuple). Data that is not plain (Python objects) gets the lax rules."""
-    try:
-        text = json.dumps(data, default=_json_value)
-    except (TypeError, ValueError):
+    no number, a list is a tuple), after :func:`_scan`. Data holding model objects (a
+    :class:`Description`'s parts) gets the lax rules, which take them as they are."""
+    if _scan(data):
         return adapter.validate_python(data)
-    return adapter.validate_json(text, strict=True)
+    return adapter.validate_json(json.dumps(data, default=_json_value), strict=True)
 
 
 def parse_description(data: Any, *, source: str | None = None, prefix: str = "") -> Description:
@@ -200,6 +220,8 @@ def parse_description(data: Any, *, source: str | None = None, prefix: str = "")
         return data
     try:
         return validate_strictly(_ADAPTER, data)
+    except ModelError as err:
+        raise err.located(source=source, prefix=prefix) from None
     except ValidationError as err:
         problems = [model_error(e, source, prefix) for e in merge_missing(err.errors())]
         raise ModelError(problems[0].problem, field=problems[0].field, source=source,
