@@ -110,10 +110,11 @@ def test_station_keeping_keeps_no_state_between_calls(servicer):
     used(0.0, other)
     fresh = BaseStationKeeping(system, **target)
     np.testing.assert_array_equal(used(0.0, spun)[1], fresh(0.0, spun)[1])
-    home = cd.mass_matrix(system, cd.State.at_rest(system))
-    np.testing.assert_allclose(fresh.inertia, np.diag(home)[:3], rtol=1e-15)
+    from coopdyn.control.station_keeping import locked_inertia
+    home = locked_inertia(system, cd.State.at_rest(system))
+    np.testing.assert_allclose(fresh.inertia, home, rtol=1e-15)
     at = BaseStationKeeping(system, initial_state=other)
-    np.testing.assert_allclose(at.inertia, np.diag(cd.mass_matrix(system, other))[:3], rtol=1e-15)
+    np.testing.assert_allclose(at.inertia, locked_inertia(system, other), rtol=1e-15)
 
 
 def test_functions_that_need_a_payload_say_so(servicer):
@@ -148,7 +149,7 @@ def test_resolved_rate_calls_a_twist_callable_once_per_call(servicer):
     tau, wrench = control(0.5, state)
     assert times == [0.5] and tau.shape == (system.n_joints,) and wrench is None
     np.testing.assert_array_equal(control.joint_rates(0.5, state),
-                                  control._rates_for(twist(0.5), state))
+                                  control._rates_for(twist(0.5), state)[0])
 
 
 def test_a_batch_of_one_state_may_be_given_as_plain_vectors(servicer):

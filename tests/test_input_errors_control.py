@@ -213,3 +213,52 @@ def test_gains_limits_and_squeeze_options_are_checked(case, hold):
         with pytest.raises(ValueError, match="squeeze needs two or more arms"):
             PayloadTracking(one, one_hold, squeeze=squeeze)
     PayloadTracking(one, one_hold, squeeze=0.0)         # nothing asked: fine
+
+
+def test_waypoints_of_the_wrong_length_are_named():
+    """Before: a short xyz or rpy was read past its end (uninitialised memory in the pose), a
+    long one truncated."""
+    for waypoint, field in (((1.0, [1.0, 2.0], [0, 0, 0]), "waypoints\\[0\\] xyz"),
+                            ((1.0, [0, 0, 0], [0.3, 0.2]), "waypoints\\[0\\] rpy"),
+                            ((1.0, [0, 0, 0, 1], [0, 0, 0]), "waypoints\\[0\\] xyz")):
+        with pytest.raises(BAD, match=rf"{field} must have shape \(3,\)"):
+            PosePath.from_waypoints([waypoint])
+
+
+def test_gains_must_not_be_negative_and_states_must_fit(case, hold):
+    system, state = case
+    with pytest.raises(ValueError, match="kp must be ≥ 0 at every joint, got -1 at joint 0"):
+        JointPD(system, 0.0, -1.0, 1.0)
+    with pytest.raises(ValueError, match="kd must be ≥ 0 at every joint, got -5 at joint 3"):
+        JointPD(system, 0.0, 1.0, [0, 0, 0, -5] + [0] * 10)
+    from coopdyn.control.gains import second_order
+    for zeta in (-1.0, float("nan")):
+        with pytest.raises(ValueError, match="a damping ratio must be finite and > 0"):
+            second_order(1.0, zeta)
+    other = cd.examples.load("three_arm_servicer")
+    alien = cd.State.at_rest(other)
+    with pytest.raises(ValueError, match="State.q has 21 entries"):
+        JointPD(system, 0.0, 1.0, 1.0)(0.0, alien)
+    with pytest.raises(ValueError, match="State.q has 21 entries"):
+        BaseStationKeeping(system, initial_state=state)(0.0, alien)
+
+
+def test_a_base_controller_is_checked(case, hold):
+    system, state = case
+    with pytest.raises(TypeError, match="base_controller must be a controller"):
+        PayloadTracking(system, hold, base_controller=5)
+    fixed = cd.examples.load("fixed_dual_arm")
+    fixed_hold = PosePath.hold(cd.forward_kinematics(
+        fixed, cd.close_chain(fixed, cd.State.at_rest(fixed))).payload_pose)
+    with pytest.raises(ValueError, match="base_controller drives a floating base"):
+        PayloadTracking(fixed, fixed_hold, base_controller=lambda t, s: (None, np.zeros(6)))
+    bare = PayloadTracking(system, hold, base_controller=lambda t, s: np.zeros(6))
+    with pytest.raises(TypeError, match="base_controller must return \\(tau, base_wrench\\), a "
+                                        "pair; at t = 0 s it returned a ndarray"):
+        bare(0.0, state)
+
+
+def test_a_non_finite_twist_is_named(case):
+    system, state = case
+    with pytest.raises(ValueError, match="twist\\(t\\) returned NaN or infinite values at t = 0.5 s"):
+        ResolvedRate(system, lambda t: np.full(6, np.nan))(0.5, state)

@@ -197,6 +197,46 @@ def test_resolved_rate_through_the_generalized_jacobian():
     assert np.linalg.norm(tr.payload_pose[-1][:3, 3] - path.poses[-1][:3, 3]) < 2e-3
 
 
+def test_resolved_rate_damps_a_payload_target_near_a_singularity():
+    """The single arm where its Jacobian is singular (σ_min 4e-10; found by a helper's search),
+    a constant payload twist. Before: the payload's acceleration was asked for the raw twist,
+    so the damping only broke ties; the run diverged at t = 0.26 s with rates of 19 rad/s."""
+    system = cd.examples.load("single_arm_servicer")
+    q = [0.751501967, 0.0, -0.111686961, 2.67459113, -3.36035095e-4, -0.406924871, 0.706980052]
+    state = cd.close_chain(system, cd.State.at_rest(system, q=np.array(q)))
+    assert np.linalg.svd(cd.ee_jacobians(system, state)[1], compute_uv=False).min() < 1e-8
+    v = np.array([0.0, 0.0, 0.0, 0.02, 0.02, 0.02])
+    rr = ResolvedRate(system, lambda t: v)
+    tr = cd.simulate(system, state, duration=1.0, dt=1e-3, controller=rr, save_every=10)
+    assert tr.ok, tr.message
+    assert np.abs(tr.qd).max() < 0.3                           # the damped rates: 0.23 rad/s
+    far = cd.close_chain(system, cd.State.at_rest(system))     # away from it, v is followed
+    tr = cd.simulate(system, far, duration=0.5, dt=1e-3, controller=ResolvedRate(system, lambda t: v))
+    assert tr.ok and np.abs(tr.payload_twist[-1] - v).max() < 1e-4
+
+
+def test_station_keeping_bandwidths_count_the_payload():
+    """J is the locked system's inertia about the base origin, payload included (before: the
+    joint-space inertia's, without the payload: 231 instead of 405 kg·m² about y)."""
+    from coopdyn.control.station_keeping import locked_inertia
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    state = cd.close_chain(system, state.replace(base_position=[1.0, -2.0, 0.5],
+                                                 base_quaternion=[0.1, 0.2, 0.3, np.sqrt(0.86)]))
+    J = locked_inertia(system, state)
+    bare = cd.System(replace(system.description, payload=None))
+    assert_rel(locked_inertia(bare, state), np.diag(cd.mass_matrix(bare, state))[:3],
+               what="without a payload: the base block of H")
+    # with it: the payload's inertia about the base origin, in base axes, on top
+    T = cd.forward_kinematics(system, state).payload_pose
+    p = system.description.payload
+    R_b = state.base_rotation
+    d = R_b.T @ (T[:3, 3] - state.base_position)
+    I_o = R_b.T @ T[:3, :3] @ np.asarray(p.inertia.matrix) @ T[:3, :3].T @ R_b
+    shifted = I_o + p.mass * (d @ d * np.eye(3) - np.outer(d, d))
+    assert_rel(J - locked_inertia(bare, state), np.diag(shifted), what="the payload's part")
+
+
 def test_adaptive_integration_matches_rk4():
     system, state = _moving_example(seed=5)
     ref = cd.simulate(system, state, duration=1.0, dt=1e-3)

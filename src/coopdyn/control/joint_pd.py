@@ -6,6 +6,7 @@ import numpy as np
 
 from coopdyn.control._checks import as_array
 from coopdyn.dynamics import nonlinear_effects
+from coopdyn.state import check_state
 
 
 class JointPD:
@@ -22,11 +23,12 @@ class JointPD:
         self.system = system
         self.q_ref = _per_joint("q_ref", q_ref, n)
         self.qd_ref = np.zeros(n) if qd_ref is None else _per_joint("qd_ref", qd_ref, n)
-        self.kp = _per_joint("kp", kp, n)
-        self.kd = _per_joint("kd", kd, n)
+        self.kp = _gains("kp", kp, n)
+        self.kd = _gains("kd", kd, n)
         self.bias_compensation = bias_compensation
 
     def __call__(self, t, state):
+        check_state(self.system, state)
         tau = self.kp * (self.q_ref - state.q) + self.kd * (self.qd_ref - state.qd)
         if self.bias_compensation:
             tau = tau + nonlinear_effects(self.system, state)[-self.system.n_joints:]
@@ -36,3 +38,12 @@ class JointPD:
 def _per_joint(name: str, value, n: int) -> np.ndarray:
     """A scalar or (n,) value as an (n,) array, checked."""
     return as_array(name, value, (n,), hint=" (or a scalar, for every joint)", scalar=True)
+
+
+def _gains(name: str, value, n: int) -> np.ndarray:
+    """:func:`_per_joint` of a gain, each ≥ 0 (a negative one pushes away from the target)."""
+    gains = _per_joint(name, value, n)
+    if np.any(gains < 0.0):
+        k = int(np.flatnonzero(gains < 0.0)[0])
+        raise ValueError(f"{name} must be ≥ 0 at every joint, got {gains[k]:g} at joint {k}")
+    return gains

@@ -99,8 +99,9 @@ class PosePath:
     def from_waypoints(cls, waypoints) -> "PosePath":
         """From ``[(t, xyz, rpy), ...]`` (s, m, rad; URDF roll-pitch-yaw)."""
         times = [w[0] for w in waypoints]
-        poses = [homogeneous(rpy_to_rotation(np.asarray(w[2], float)), np.asarray(w[1], float))
-                 for w in waypoints]
+        poses = [homogeneous(rpy_to_rotation(as_array(f"waypoints[{k}] rpy", w[2], (3,))),
+                             as_array(f"waypoints[{k}] xyz", w[1], (3,)))
+                 for k, w in enumerate(waypoints)]
         return cls(times=times, poses=poses)
 
     @classmethod

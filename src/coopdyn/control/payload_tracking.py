@@ -32,9 +32,12 @@ class PayloadTracking:
     squeeze : (m, 6) internal wrench set point ``[n; f]`` per grasp, N·m and N, in the
         **payload** frame (e.g. ``±f`` along the line between two grasps); its null-space
         part is applied. A number ``f`` (N) is :func:`radial_squeeze`: each EE pushes with
-        ``f`` toward the payload COM, as the scenario files' ``squeeze``.
-    base_controller : for a free-flying base, a controller whose base wrench is applied and
-        accounted for (e.g. :class:`~coopdyn.control.BaseStationKeeping`).
+        ``f`` toward the payload COM, as the scenario files' ``squeeze`` (applied as such
+        when the grasps are symmetric about the COM; otherwise only the pushes' internal
+        part, which differs from grasp to grasp).
+    base_controller : for a free-flying base, a controller ``(t, state) -> (tau, base_wrench)``
+        whose base wrench is applied and accounted for (e.g.
+        :class:`~coopdyn.control.BaseStationKeeping`).
     posture : (n,) joint posture, rad or m, that redundant arms keep in their null space
         (default: the model's home). null_bandwidth : rad/s of that null-space regulation.
     """
@@ -54,6 +57,11 @@ class PayloadTracking:
         self._kp6 = np.repeat([self.kp_ang, self.kp], 3)      # per [ω; v] component
         self._kd6 = np.repeat([self.kd_ang, self.kd], 3)
         self.squeeze = None if squeeze is None else _squeeze(system, squeeze)
+        if base_controller is not None and not callable(base_controller):
+            raise TypeError(f"base_controller must be a controller (t, state) -> (tau, "
+                            f"base_wrench), got {type(base_controller).__name__}")
+        if base_controller is not None and system.fixed_base:
+            raise ValueError("base_controller drives a floating base; this system's is fixed")
         self.base_controller = base_controller
         self.posture = system.model.home.copy() if posture is None else \
             as_array("posture", posture, (system.n_joints,), hint=", rad or m")
@@ -74,8 +82,12 @@ class PayloadTracking:
 
     def __call__(self, t, state):
         fb = None
-        if self.base_controller is not None and not self.system.fixed_base:
-            fb = self.base_controller(t, state)[1]
+        if self.base_controller is not None:
+            out = self.base_controller(t, state)
+            if not (isinstance(out, (tuple, list)) and len(out) == 2):
+                raise TypeError("base_controller must return (tau, base_wrench), a pair; at "
+                                f"t = {t:.6g} s it returned a {type(out).__name__}")
+            fb = out[1]
         T = self._payload_pose(state)
         preferred = self.kp_null * (self.posture - state.q) - self.kd_null * state.qd
         qdd, _ = consistent_accelerations(self.system, state, self._command(t, state, T),

@@ -4,8 +4,9 @@ Joint rates from a desired end-effector or payload twist,
 ``q̇* = J*ᵀ (J* J*ᵀ + λ² 1)⁻¹ (v* − v_P)``, damped least squares with ``λ`` growing near
 singularities; ``v_P = J_b A_b⁻¹ P₀`` is the drift a non-zero momentum adds (slip 7).
 A velocity loop then realises ``q̇*`` by inverse dynamics: the payload's acceleration
-``K_v (v_o* − v_o)`` for a closed chain (consistent by construction), or
-``q̈ = K_v (q̇* − q̇)`` for free arms.
+``K_v (v_o(q̇*) − v_o)`` for a closed chain, ``v_o(q̇*)`` the payload twist the damped rates
+give (through arm 0's end-effector; consistent by construction), or ``q̈ = K_v (q̇* − q̇)``
+for free arms.
 """
 
 from __future__ import annotations
@@ -80,32 +81,41 @@ class ResolvedRate:
         if isinstance(self.twist, PosePath):
             T_ref, V_ref, _ = self.twist.sample(t)
             return V_ref + self.gain * pose_error(self._current_pose(state), T_ref)
-        return check_returned("twist(t)", self.twist(t), 6, t, " world twist [ω; v] (rad/s, m/s)")
+        v = check_returned("twist(t)", self.twist(t), 6, t, " world twist [ω; v] (rad/s, m/s)")
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"twist(t) returned NaN or infinite values at t = {t:.6g} s")
+        return v
 
     def joint_rates(self, t, state) -> np.ndarray:
         """``q̇*`` (n,) joint rates, rad/s or m/s: generalized Jacobian, damped least squares."""
-        return self._rates_for(self.desired_twist(t, state), state)
+        return self._rates_for(self.desired_twist(t, state), state)[0]
 
-    def _rates_for(self, v, state) -> np.ndarray:
-        """:meth:`joint_rates` for the desired twist ``v`` (6,) of :meth:`desired_twist`."""
+    def _rates_for(self, v, state) -> tuple[np.ndarray, np.ndarray | None]:
+        """``(q̇*, v_o(q̇*))`` for the desired twist ``v`` (6,) of :meth:`desired_twist`:
+        :meth:`joint_rates`, and for a payload target the payload twist (6,) ``[ω; v_com]``,
+        world, they give (through arm 0's end-effector: J* q̇* plus the drift)."""
         s = self.system
         J = generalized_jacobian(s, state)
         A_b = momentum_matrix(s, state)[0]
         drift = ee_jacobians(s, state)[0] @ np.linalg.solve(A_b, momentum(s, state))
-        if self.arm is None:
-            kin = forward_kinematics(s, state)
-            r = kin.ee_poses[:, :3, 3] - kin.payload_pose[:3, 3]
-            v_ee = np.concatenate([np.concatenate([v[:3], v[3:] + np.cross(v[:3], rj)]) for rj in r])
-            return damped_pseudo_inverse_apply(J, v_ee - drift, self.damping, self.threshold)
-        rows = slice(6 * self.arm, 6 * self.arm + 6)
-        return damped_pseudo_inverse_apply(J[rows], v - drift[rows], self.damping, self.threshold)
+        if self.arm is not None:
+            rows = slice(6 * self.arm, 6 * self.arm + 6)
+            return damped_pseudo_inverse_apply(J[rows], v - drift[rows], self.damping,
+                                               self.threshold), None
+        kin = forward_kinematics(s, state)
+        r = kin.ee_poses[:, :3, 3] - kin.payload_pose[:3, 3]
+        v_ee = np.concatenate([np.concatenate([v[:3], v[3:] + np.cross(v[:3], rj)]) for rj in r])
+        rates = damped_pseudo_inverse_apply(J, v_ee - drift, self.damping, self.threshold)
+        e0 = J[:6] @ rates + drift[:6]                              # arm 0's EE twist
+        return rates, np.concatenate([e0[:3], e0[3:] - np.cross(e0[:3], r[0])])
 
     def __call__(self, t, state):
         s = self.system
         v = self.desired_twist(t, state)         # once: a twist callable is called once per step
-        qdd_pref = self.velocity_gain * (self._rates_for(v, state) - state.qd)
-        if s.has_payload:
-            a_o = self.velocity_gain * (v - payload_twist(s, state))
+        rates, v_o = self._rates_for(v, state)
+        qdd_pref = self.velocity_gain * (rates - state.qd)
+        if s.has_payload:                        # the damped rates' twist, not v itself
+            a_o = self.velocity_gain * (v_o - payload_twist(s, state))
             qdd, _ = consistent_accelerations(s, state, a_o, qdd_preferred=qdd_pref)
         else:
             qdd = qdd_pref

@@ -6,7 +6,7 @@ import numpy as np
 
 from coopdyn.control._checks import as_array, unit_quaternion
 from coopdyn.control.gains import second_order
-from coopdyn.dynamics import mass_matrix
+from coopdyn.kinematics import momentum_matrix
 from coopdyn.spatial import quat_to_rotation, so3_log
 from coopdyn.state import State, check_positive, check_state
 
@@ -16,9 +16,9 @@ class BaseStationKeeping:
 
     In the base frame: ``f = K_p,lin M e_p − K_d,lin M v_b`` and
     ``n = K_p,ang J e_R − K_d,ang J ω_b``, with ``e_p = R_bᵀ (p* − p_b)``,
-    ``e_R = log(R_bᵀ R*)``, ``M`` the total mass and ``J`` the system's inertia about the
-    base (diagonal of the base block of the joint-space inertia, at ``initial_state`` or else
-    the model's home configuration; fixed at construction) so the gains are
+    ``e_R = log(R_bᵀ R*)``, ``M`` the total mass and ``J`` the locked system's inertia about
+    the base origin, payload included, in base axes (the diagonal, at ``initial_state`` or
+    else the model's home configuration; fixed at construction) so the gains are
     bandwidths (rad/s). Each axis saturates at ``max_force`` (N) and ``max_torque`` (N·m),
     as on/off thruster pairs do. Returns no joint torques.
 
@@ -53,12 +53,13 @@ class BaseStationKeeping:
         self.max_force = check_positive("max_force", max_force, " (N)")
         self.max_torque = check_positive("max_torque", max_torque, " (N·m)")
         at = State.at_rest(system) if initial_state is None else initial_state
-        self.inertia = np.diag(mass_matrix(system, at))[:3].copy()   # kg·m², base axes
+        self.inertia = locked_inertia(system, at)
         self.inertia.setflags(write=False)
 
     def __call__(self, t, state):
         """``(tau, base_wrench)``: tau (n,) zeros, N·m or N; base_wrench (6,) ``[n; f]``, base
         frame at the base origin, N·m and N. ``t`` (s) is unused."""
+        check_state(self.system, state)
         R = state.base_rotation
         e_p = R.T @ (self.p_ref - state.base_position)
         e_R = so3_log(np.ascontiguousarray(R.T @ self.R_ref))
@@ -68,3 +69,12 @@ class BaseStationKeeping:
         wrench = np.concatenate([np.clip(n, -self.max_torque, self.max_torque),
                                  np.clip(f, -self.max_force, self.max_force)])
         return np.zeros(self.system.n_joints), wrench
+
+
+def locked_inertia(system, state) -> np.ndarray:
+    """(3,) kg·m²: the diagonal of the rotational inertia of the whole system, joints locked and
+    payload included, about the base origin in base axes, at ``state``: the angular momentum
+    about the base origin per unit base angular rate (from :func:`coopdyn.momentum_matrix`)."""
+    A_b = momentum_matrix(system, state)[0]            # world, about the world origin
+    L = A_b[:3, :3] - np.cross(state.base_position, A_b[3:, :3], axis=0)
+    return np.diag(state.base_rotation.T @ L).copy()
