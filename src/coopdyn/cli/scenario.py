@@ -25,8 +25,8 @@ from coopdyn.cli.controllers import build_controller, loop_rates
 from coopdyn.cli.joints import arm_values
 from coopdyn.model.errors import ModelError
 from coopdyn.model.schema import parse_description, read_document, resolve_paths, user_path
+from coopdyn.simulation.engine import overflowing_rates, run_storage, storage_problem
 from coopdyn.spatial import rotation_to_quat, rpy_to_rotation
-from coopdyn.simulation.engine import run_storage, storage_problem
 
 MODEL_SUFFIXES = (".yaml", ".yml", ".json")
 
@@ -299,11 +299,10 @@ def initial_state(initial: schema.Initial, system: cd.System,
         twist = cd.base_twist_from_momentum(system, state, np.array(initial.momentum, float))
         state = state.replace(base_twist=twist)
     state = cd.project_velocity(system, state)
-    energy = cd.kinetic_energy(system, state)
-    if not np.isfinite(energy):
-        field = "initial.momentum" if initial.momentum is not None else "initial"
-        raise ModelError(f"the initial rates are too large: the kinetic energy is {energy:g} J "
-                         "(it overflows)", field=field)
+    problem = overflowing_rates(system, state)
+    if problem is not None:
+        raise ModelError(problem, field="initial.momentum" if initial.momentum is not None
+                         else "initial")
     return state, closure
 
 

@@ -337,8 +337,8 @@ def _one_per_union(errors: list[dict]) -> list[dict]:
     for base, group in unions.items():
         specific = [(e, tag) for e, tag in group
                     if len(e["loc"]) > len(base) + 1 or not _type_mismatch(e)]
-        if specific:             # every error of the first specific member (a short list's
-            first = specific[0][1]   # items are one error each)
+        if specific:     # all of the first specific member's (a short list: one per item)
+            first = specific[0][1]
             out += [{**e, "loc": base + e["loc"][len(base) + 1:]} for e, tag in specific
                     if tag == first]
         else:

@@ -67,9 +67,9 @@ for _tag, _pattern, _first in (
                                           re.compile(f"^(?:{_pattern})$"), _first)
 # and only values JSON has: an explicit !!binary, !!timestamp, !!set, !!omap or !!pairs is an
 # error (PyYAML's "could not determine a constructor"), not bytes or dates that fail later
-UniqueKeyLoader.yaml_constructors = {
-    tag: f for tag, f in yaml.SafeLoader.yaml_constructors.items()
-    if tag not in {f"tag:yaml.org,2002:{t}" for t in ("binary", "timestamp", "set", "omap", "pairs")}}
+_NOT_JSON = {f"tag:yaml.org,2002:{t}" for t in ("binary", "timestamp", "set", "omap", "pairs")}
+UniqueKeyLoader.yaml_constructors = {tag: f for tag, f in yaml.SafeLoader.yaml_constructors.items()
+                                     if tag not in _NOT_JSON}
 
 
 def _unique_pairs(pairs: list) -> dict:
@@ -121,7 +121,7 @@ MAX_VALUES = 1_000_000
 """Values a document may hold once its YAML aliases are expanded (a file of a few hundred
 bytes can expand to billions; 2000 links are some 40 000)."""
 _REAL = (numbers.Real, decimal.Decimal)   # Decimal is no numbers.Real
-_PLAIN = (str, int, float, bool, type(None), np.generic, *_REAL)
+_PLAIN = (str, int, float, bool, type(None), np.generic, np.ndarray, *_REAL)  # _json_value
 
 
 def _scan(data) -> bool:
@@ -139,12 +139,12 @@ def _scan(data) -> bool:
             raise ModelError(f"nested more than {MAX_DEPTH} levels deep", field=path)
         if isinstance(value, dict):
             items = value.items()
-        elif isinstance(value, (list, tuple, np.ndarray)):
-            items = enumerate(value) if not isinstance(value, np.ndarray) else ()
+        elif isinstance(value, (list, tuple)):
+            items = enumerate(value)
+        elif isinstance(value, _PLAIN):
+            continue
         elif dataclasses.is_dataclass(value) and not isinstance(value, type):
             objects = True
-            continue
-        elif isinstance(value, _PLAIN):
             continue
         else:
             raise ModelError(f"must be a number, text, list or mapping (got a "

@@ -306,13 +306,21 @@ def _initial(system, state, kp, kd, projection, projection_tol, failure_tol):
                              f"error {rate:.3g} > failure_tol {failure_tol:g}) and projection is "
                              "off; call coopdyn.project_velocity first")
     start = unpack_state(x0, m.n_joints)
-    energy = kinetic_energy(system, start)
-    if not np.isfinite(energy):
-        raise ValueError(f"the initial rates are too large: the kinetic energy is {energy:g} J "
-                         "(it overflows)")
+    problem = overflowing_rates(system, start)
+    if problem is not None:
+        raise ValueError(problem)
     opts = dict(kp=kp, kd=kd, project=projection, proj_tol=projection_tol, fail_tol=failure_tol,
                 allow_redundant=not forward_dynamics(system, start, np.zeros(m.n_joints)).regular)
     return x0, opts
+
+
+def overflowing_rates(system, state: State) -> str | None:
+    """Why the rates of ``state`` cannot be simulated (their kinetic energy overflows), or
+    None."""
+    energy = kinetic_energy(system, state)
+    if np.isfinite(energy):
+        return None
+    return f"the initial rates are too large: the kinetic energy is {energy:g} J (it overflows)"
 
 
 def _keep_with(err: Exception, trajectory: Trajectory, t: float) -> None:
