@@ -15,10 +15,10 @@ How the chain is built:
   last moving joint, into the tool: ``Chain.tool`` = (fixed transforms from the last moving
   link to ``tip_link``) · ``arm.tool``.
 - Each moving body is the child link of its joint together with every link attached to it
-  through fixed joints (on or off the path) and locked joints off the path. Their inertias are lumped about the
-  common COM: each ``<inertial>`` origin (xyz and rpy) is honoured, then the parallel-axis
-  theorem. The links rigidly attached to ``root_link`` belong to the base: give their mass in
-  the model file's ``base``.
+  through fixed joints (on or off the path) and locked joints off the path. Their inertias
+  are lumped about the common COM: each ``<inertial>`` origin (xyz and rpy) is honoured, then
+  the parallel-axis theorem. The links rigidly attached to ``root_link`` belong to the base:
+  give their mass in the model file's ``base``.
 - A moving body whose lumped mass is zero is rejected: the joint-space inertia would be
   singular. Massless links (no ``<inertial>``, e.g. ``tool0`` or a TCP frame) are fine
   when attached by fixed joints. So is the last moving body when it has no inertia about its
@@ -204,8 +204,9 @@ def _rigid_links(link: str, children_of, on_path: set) -> list[tuple[str, np.nda
 def _lumped(robot, children_of, joint, on_path: set, urdf: str):
     """Mass (kg), COM (3,) m and inertia (3, 3) kg·m² about the COM of the body ``joint`` moves.
 
-    The body is ``joint.child`` and every link fixed to it; each link's ``<inertial>`` frame
-    (xyz, rpy) is placed in the body frame and the parts are summed (parallel-axis theorem).
+    The body is ``joint.child`` and every link fixed (or locked) to it; each link's
+    ``<inertial>`` frame (xyz, rpy) is placed in the body frame and the parts are summed
+    (parallel-axis theorem).
     """
     parts = []  # (m, c, I_c in body axes)
     for name, T in _rigid_links(joint.child, children_of, on_path):

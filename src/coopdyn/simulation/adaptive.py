@@ -68,8 +68,8 @@ def _adaptive_step(system, x, t, dt, tau, fb, profile, opts, method, rtol, atol)
     evaluation inside a trial step rejects that trial (scipy retries it shorter); one in the
     initial-step probe, or a step that shrinks below scipy's minimum, ends the step with status
     NAN (a NaN initial step would shrink forever), more than :data:`MAX_STEPS` steps with
-    status TOO_FAST, and the
-    forward-dynamics status of every stage of an accepted step follows ``rk4_step``'s rule.
+    status TOO_FAST, and the forward-dynamics status of every stage of an accepted step
+    follows ``rk4_step``'s rule.
     """
     from scipy.integrate import DOP853, RK45   # imported on first use: a quarter second saved
     m = system.model
