@@ -263,7 +263,7 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     term of the demand: the payload, velocity and base accelerations the grasps need; the
     grasp Jacobian's singular values below 1e-5 of its largest count as zero, so a system
     conditioned worse than that is refused too), or for ``base_acc`` together with
-    ``base_wrench``. A fixed base ignores both.
+    ``base_wrench`` (in every base mode). A fixed base ignores either.
     """
     check_state(system, state)
     require_payload(system, "consistent_accelerations")
