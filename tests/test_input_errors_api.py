@@ -193,6 +193,21 @@ def test_arguments_that_are_not_real_numbers_are_named(servicer, value, words):
         st.replace(q=st.q + 1j)
 
 
+def test_a_fixed_base_ignores_base_arguments_alike():
+    """Before: inverse_dynamics checked base_acc's shape on a fixed base (documented as
+    ignored), where rnea and consistent_accelerations took anything."""
+    system = cd.examples.load("fixed_dual_arm")
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    qdd = cd.consistent_accelerations(system, state, np.zeros(6))[0]
+    plain = cd.inverse_dynamics(system, state, qdd)
+    for kwargs in (dict(base_acc=np.zeros(3)), dict(base_wrench=[np.nan] * 6)):
+        other = cd.inverse_dynamics(system, state, qdd, **kwargs)
+        assert np.array_equal(other.tau, plain.tau), kwargs
+        cd.rnea(system, state, qdd, **{k: v for k, v in kwargs.items() if k == "base_acc"})
+        assert np.array_equal(cd.consistent_accelerations(system, state, np.zeros(6), **kwargs)[0],
+                              qdd)
+
+
 def test_arm_indices_may_be_numpy_integers(servicer):
     s, _ = servicer
     assert s.joint_slice(np.int64(1)) == s.joint_slice(1) == s.joint_slice(s.arm_names[1])

@@ -234,9 +234,9 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
     _one_base_argument("inverse_dynamics", base_acc, base_wrench)
     if internal_wrenches is not None:
         require_payload(system, "inverse_dynamics: internal_wrenches")
-    ab = _ZERO6 if solve_base else check_vector("base_acc", base_acc, 6, finite=False,
-                                                read_only=True)
-    known = _ZERO6 if base_wrench is None else check_vector(
+    ab = _ZERO6 if solve_base or m.fixed_base else check_vector(    # a fixed base: ignored
+        "base_acc", base_acc, 6, finite=False, read_only=True)
+    known = _ZERO6 if base_wrench is None or m.fixed_base else check_vector(
         "base_wrench", base_wrench, 6, finite=False, read_only=True)
     f_int = _ee(system, internal_wrenches, name="internal_wrenches", read_only=True)
     out = np.empty(m.n_joints + 12 * m.n_arms + 19)
@@ -278,8 +278,8 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
         mode, ab = _cons.FREE_FLYING, check_vector("base_acc", base_acc, 6, read_only=True)
     pref = np.zeros(m.n_joints) if qdd_preferred is None else check_vector(
         "qdd_preferred", qdd_preferred, m.n_joints, read_only=True)
-    known = _ZERO6 if base_wrench is None else check_vector("base_wrench", base_wrench, 6,
-                                                            read_only=True)
+    known = _ZERO6 if base_wrench is None or m.fixed_base else check_vector(
+        "base_wrench", base_wrench, 6, read_only=True)
     n = m.n_joints
     out = np.empty(n + 8)
     _CONSISTENT.call(m.bodies, m.arms, m.system, state._buffer, a_o, ab, known, mode, pref, out)
