@@ -132,11 +132,12 @@ def case_at(rng, description: Description, state: cd.State, *, zero_momentum: bo
 
 
 def make_case(rng, description: Description, *, q=None, zero_momentum: bool = False,
-              speed: float = 1.0) -> Case:
-    """Random joints (or ``q``) and base pose, grasps chosen so every loop closes, and random
-    closure-consistent rates. Works for DH and URDF arms alike."""
+              speed: float = 1.0, origin=(0.0, 0.0, 0.0)) -> Case:
+    """Random joints (or ``q``) and base pose (within 1 m of ``origin``, m, world), grasps
+    chosen so every loop closes, and random closure-consistent rates. Works for DH and URDF
+    arms alike."""
     q = sample_joints(rng, description) if q is None else np.asarray(q, float)
-    base_position = rng.uniform(-1, 1, 3)
+    base_position = np.asarray(origin, float) + rng.uniform(-1, 1, 3)
     base_quaternion = Rotation.random(random_state=rng).as_quat()
     if description.payload is not None:
         description, _ = close_by_construction(rng, description, q, base_position,

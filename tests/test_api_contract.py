@@ -12,6 +12,7 @@ import pytest
 
 import coopdyn as cd
 from coopdyn.control import BaseStationKeeping
+from tests.systems import assert_rel
 
 SRC = Path(cd.__file__).parent
 
@@ -150,6 +151,28 @@ def test_resolved_rate_calls_a_twist_callable_once_per_call(servicer):
     assert times == [0.5] and tau.shape == (system.n_joints,) and wrench is None
     np.testing.assert_array_equal(control.joint_rates(0.5, state),
                                   control._rates_for(twist(0.5), state)[0])
+
+
+def test_resolved_rate_is_the_same_a_kilometre_from_the_world_origin(servicer):
+    """The drift and J* are solved about the base (before: about the world origin, where at
+    1 km the Cholesky factor of the system inertia failed unnoticed; the payload twist the
+    rates give was off by 3 mm/s in 0.1 m/s)."""
+    from coopdyn.control import ResolvedRate
+    system, state = servicer
+    qd = np.linspace(-0.2, 0.2, system.n_joints)
+    state = cd.project_velocity(system, state.replace(qd=qd))
+    state = state.replace(base_twist=cd.base_twist_from_momentum(
+        system, state, [1.0, -2.0, 0.5, 3.0, 0.0, -1.0]))      # a non-zero momentum: drift
+    v = np.array([0.0, 0.0, 0.1, 0.05, 0.0, 0.0])
+    near = ResolvedRate(system, lambda t: v)._rates_for(v, state)
+    moved = state.replace(base_position=state.base_position + [1e3, -400.0, 250.0])
+    P = cd.momentum(system, state)                              # the same motion, moved
+    P[:3] += np.cross([1e3, -400.0, 250.0], P[3:])
+    moved = moved.replace(base_twist=cd.base_twist_from_momentum(system, moved, P))
+    assert_rel(moved.base_twist, state.base_twist, what="base twist of the moved momentum")
+    far = ResolvedRate(system, lambda t: v)._rates_for(v, moved)
+    assert_rel(far[0], near[0], what="joint rates")
+    assert_rel(far[1], near[1], what="payload twist of the rates")
 
 
 def test_a_batch_of_one_state_may_be_given_as_plain_vectors(servicer):

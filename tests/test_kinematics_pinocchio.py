@@ -67,6 +67,24 @@ def test_base_twist_from_nonzero_momentum(case):
     assert_rel(Vb, case.state.base_twist, what="base twist from P₀")
 
 
+@pytest.mark.parametrize("distance", [1e3, 1e4, 1e5])
+@pytest.mark.parametrize("config", [0, 1, 3], ids=["1arm", "2arms", "3arms"])
+def test_far_from_the_world_origin(config, distance):
+    """Momentum is taken about the world origin, but a base kilometres from it must not
+    degrade ``J*`` or the base twist a momentum implies: they are solved about the base."""
+    joints, base, prismatic = CONFIGS[config]
+    rng = np.random.default_rng(30 + config)
+    desc = random_description(rng, joints, base=base, prismatic=prismatic)
+    origin = distance * np.array([0.6, -0.48, 0.64])
+    zero = make_case(rng, desc, zero_momentum=True, origin=origin)
+    check_generalized_jacobian(zero)
+    assert_rel(cd.base_twist_from_momentum(zero.system, zero.state), zero.state.base_twist,
+               scale=1.0, what="base twist from zero momentum")
+    case = make_case(rng, desc, origin=origin)
+    Vb = cd.base_twist_from_momentum(case.system, case.state, pin_momentum(case))
+    assert_rel(Vb, case.state.base_twist, what="base twist from P₀")
+
+
 def test_momentum_matrix_and_generalized_jacobian_matrix(case):
     check_momentum_matrix(case)
 

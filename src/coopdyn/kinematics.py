@@ -224,12 +224,15 @@ def base_twist_from_momentum(system, state: State, momentum=None, *,
     if system.fixed_base:
         raise ValueError("a fixed base has no momentum-determined twist")
     f = _frames(system, state)
-    A, mc, hc, Ic = _momentum_matrix(system, f)
-    P0 = np.zeros(6) if momentum is None else check_vector("momentum", momentum, 6)
-    rhs = P0 - A[:, 6:] @ state.qd
+    m = system.model
+    A, mc, hc, Ic = _mom.momentum_matrix_about_base(m.bodies, m.arms, m.system, f.Rb, f.pb,
+                                                    f.Rw, f.pw, f.ee_R, f.ee_p)
+    rhs = np.zeros(6) if momentum is None else check_vector("momentum", momentum, 6).copy()
+    rhs[:3] -= np.cross(f.pb, rhs[3:])               # P₀ about the base origin, as A is
+    rhs -= A[:, 6:] @ state.qd
     xi = _prescribed(system, prescribed_motion)
     if xi.shape[0]:
-        rhs -= _mom.prescribed_momentum(system.model.bodies, f.Rw, f.pw, mc, hc, Ic, xi)
+        rhs -= _mom.prescribed_momentum(m.bodies, f.Rw, f.pw - f.pb, mc, hc, Ic, xi)
     return np.linalg.solve(A[:, :6], rhs)
 
 
@@ -243,7 +246,11 @@ def generalized_jacobian(system, state: State) -> np.ndarray:
     """
     check_state(system, state)
     m = system.model
-    return _GENERALIZED_JACOBIAN.call(m.bodies, m.arms, m.system, state._buffer)
+    J, regular = _GENERALIZED_JACOBIAN.call(m.bodies, m.arms, m.system, state._buffer)
+    if not regular:
+        raise np.linalg.LinAlgError("generalized_jacobian: the system's inertia is not "
+                                    "positive definite")
+    return J
 
 
 def constraint_jacobian(system, state: State) -> np.ndarray:

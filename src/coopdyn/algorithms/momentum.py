@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import jit
+from coopdyn.algorithms.payload import carried_pose
 from coopdyn.model.compiled import REVOLUTE
 from coopdyn.spatial.inertia import (
     rigid_inertia_add, rigid_inertia_apply_into, rigid_inertia_to_parent_add,
@@ -79,6 +80,21 @@ def momentum_matrix(bodies, arms, system, Rb, pb, Rw, pw, R_o, p_o):
             s[3], s[4], s[5] = z[0], z[1], z[2]
         rigid_inertia_apply_into(m[i], h[i], Ib[i], s, A[:, 6 + i])
     return A, m, h, Ib
+
+
+@jit
+def momentum_matrix_about_base(bodies, arms, system, Rb, pb, Rw, pw, ee_R, ee_p):
+    """:func:`momentum_matrix` with the momentum about the base origin ``p_b`` (world axes),
+    and its composite inertias about ``p_b``: taken about a point on the system, ``A_b`` stays
+    well conditioned however far the system is from the world origin (Eq. 6 solves with it).
+    """
+    n = bodies.shape[0]
+    R_o, p_o = carried_pose(system, arms, ee_R, ee_p)
+    pw_b = np.empty((n, 3))
+    for i in range(n):
+        for k in range(3):
+            pw_b[i, k] = pw[i, k] - pb[k]
+    return momentum_matrix(bodies, arms, system, Rb, np.zeros(3), Rw, pw_b, R_o, p_o - pb)
 
 
 @jit

@@ -16,13 +16,12 @@ from coopdyn.algorithms.kinematics import (
     base_rotation, body_velocities_into, ee_jacobians_into, forward_kinematics, world_frames,
 )
 from coopdyn.algorithms.dense import cholesky_solve_columns
-from coopdyn.algorithms.momentum import momentum_matrix
+from coopdyn.algorithms.momentum import momentum_matrix_about_base
 from coopdyn.algorithms.payload import (
     carried_pose, closure_errors_into, grasp_offsets_into, payload_pose, payload_twist,
     payload_world_inertia,
 )
 from coopdyn.spatial.inertia import rigid_inertia_apply_into, rigid_inertia_matrix_into
-from coopdyn.spatial.motion import motion_transform_into
 from coopdyn.spatial.linalg3 import matmul3_abt_into
 
 
@@ -176,33 +175,32 @@ def ee_jacobians_state(bodies, arms, x):
 
 @jit
 def generalized_jacobian_state(bodies, arms, system, x):
-    """``J*`` (6m, n) of Eq. 6–7 at ``x``, world frame: ``J_q + J_b J_r``, ``J_r = −A_b⁻¹ A_q``.
+    """``(J*, ok)``: ``J*`` (6m, n) of Eq. 6–7 at ``x``, world frame, ``J_q + J_b J_r`` with
+    ``J_r = −A_b⁻¹ A_q``; ``ok`` False (``J*`` undefined) if the system inertia is singular.
 
-    ``A_b = I_sys X_{w←b}`` (the whole system's inertia about the world origin times the
-    base-twist map), so ``A_b⁻¹ A_q = X_{b←w} I_sys⁻¹ A_q``: one 6×6 Cholesky solve.
-    A fixed base gives ``J_q``.
+    Solved about the base origin, not the world origin: there ``A_b = I_b X_b`` (the whole
+    system's inertia about ``p_b``, world axes, times the rotation of the base twist), so
+    ``A_b⁻¹ A_q = X_b⁻¹ I_b⁻¹ A_q``, one 6×6 Cholesky solve whose conditioning does not grow
+    with ``|p_b|²``. A fixed base gives ``J_q``.
     """
     n = bodies.shape[0]
     m = arms.shape[0]
     Rb, pb, Rw, pw, ee_R, ee_p, Jb, Jq = _frames_and_jacobians(bodies, arms, x)
     if system[0].fixed_base:
-        return Jq
-    R_o, p_o = carried_pose(system, arms, ee_R, ee_p)
-    A, mc, hc, Ic = momentum_matrix(bodies, arms, system, Rb, pb, Rw, pw, R_o, p_o)
+        return Jq, True
+    A, mc, hc, Ic = momentum_matrix_about_base(bodies, arms, system, Rb, pb, Rw, pw, ee_R, ee_p)
     I_sys = np.empty((6, 6))
     rigid_inertia_matrix_into(mc[n], hc[n], Ic[n], I_sys)
-    Y, ok = cholesky_solve_columns(I_sys, A[:, 6:])   # SPD: the base has mass
-    RbT = np.ascontiguousarray(Rb.T)
-    y = np.empty(6)
-    Vb = np.empty(6)
+    Y, ok = cholesky_solve_columns(I_sys, A[:, 6:])
     for k in range(n):
-        for c in range(6):
-            y[c] = Y[c, k]
-        motion_transform_into(RbT, pb, y, Vb)                      # −J_r[:, k], base frame
-        for row in range(6 * m):
-            Jq[row, k] -= (Jb[row, 0] * Vb[0] + Jb[row, 1] * Vb[1] + Jb[row, 2] * Vb[2]
-                           + Jb[row, 3] * Vb[3] + Jb[row, 4] * Vb[4] + Jb[row, 5] * Vb[5])
-    return Jq
+        for row in range(6 * m):         # −J_b X_b⁻¹ Y[:, k]: Y's twist in base axes
+            t = 0.0
+            for a in range(3):
+                t += (Jb[row, a] * (Rb[0, a] * Y[0, k] + Rb[1, a] * Y[1, k] + Rb[2, a] * Y[2, k])
+                      + Jb[row, 3 + a] * (Rb[0, a] * Y[3, k] + Rb[1, a] * Y[4, k]
+                                          + Rb[2, a] * Y[5, k]))
+            Jq[row, k] -= t
+    return Jq, ok
 
 
 @jit

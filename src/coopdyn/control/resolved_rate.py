@@ -15,10 +15,7 @@ import numpy as np
 
 from coopdyn.control.path import PosePath
 from coopdyn.dynamics import consistent_accelerations, inverse_dynamics
-from coopdyn.kinematics import (
-    ee_jacobians, forward_kinematics, generalized_jacobian, momentum, momentum_matrix,
-    payload_twist,
-)
+from coopdyn.kinematics import ee_twists, forward_kinematics, generalized_jacobian, payload_twist
 from coopdyn.spatial import pose_error
 from coopdyn.state import check_positive, check_returned
 
@@ -96,8 +93,7 @@ class ResolvedRate:
         world, they give (through arm 0's end-effector: J* q̇* plus the drift)."""
         s = self.system
         J = generalized_jacobian(s, state)
-        A_b = momentum_matrix(s, state)[0]
-        drift = ee_jacobians(s, state)[0] @ np.linalg.solve(A_b, momentum(s, state))
+        drift = ee_twists(s, state).ravel() - J @ state.qd     # = J_b A_b⁻¹ P₀ (Eq. 6)
         if self.arm is not None:
             rows = slice(6 * self.arm, 6 * self.arm + 6)
             return damped_pseudo_inverse_apply(J[rows], v - drift[rows], self.damping,
