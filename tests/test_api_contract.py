@@ -100,6 +100,72 @@ def test_results_unpack_like_named_tuples(servicer):
     np.testing.assert_array_equal(ee_poses, kin.ee_poses)
 
 
+def test_results_index_like_named_tuples_and_copy_read_only(servicer):
+    """``fd[0]`` is ``qdd``, as for a named tuple (before: the packed buffer underneath, and
+    ``fd[3]`` raised); a copy or an unpickled result is read-only too (before: writeable)."""
+    import copy
+    import pickle
+    system, state = servicer
+    fd = cd.forward_dynamics(system, state, np.linspace(-1.0, 1.0, system.n_joints))
+    np.testing.assert_array_equal(fd[0], fd.qdd)
+    np.testing.assert_array_equal(fd[-1], fd.ee_wrenches)
+    np.testing.assert_array_equal(fd[1:3][1], fd.payload_acc)
+    with pytest.raises(IndexError):
+        fd[4]
+    kin = cd.forward_kinematics(system, state)
+    inv = cd.inverse_dynamics(system, state, fd.qdd)
+    for result in (fd, kin, inv):
+        for twin in (copy.copy(result), copy.deepcopy(result), pickle.loads(pickle.dumps(result))):
+            assert type(twin) is type(result) and repr(twin) == repr(result)
+            for field in twin:
+                if isinstance(field, np.ndarray):
+                    assert not field.flags.writeable
+
+
+def test_a_batch_is_a_sequence_of_results(servicer):
+    """``len``, indexing, slicing and iteration are over the states (before: iteration gave
+    the packed buffer and two counts while ``len`` gave N; copies and pickles raised)."""
+    import copy
+    import pickle
+    system, state = servicer
+    n, N = system.n_joints, 3
+    tau = np.linspace(-1.0, 1.0, N * n).reshape(N, n)
+    X = [np.tile(a, (N, 1)) for a in (state.base_position, state.base_quaternion,
+                                      state.base_twist, state.q, state.qd)]
+    batch = cd.forward_dynamics_batch(system, *X, tau)
+    rows = list(batch)
+    assert len(batch) == N == len(rows) and all(isinstance(r, cd.ForwardDynamics) for r in rows)
+    for k in range(N):
+        for got, want in zip(batch[k], (batch.qdd[k], batch.base_acc[k], batch.payload_acc[k],
+                                        batch.ee_wrenches[k])):
+            np.testing.assert_array_equal(got, want)
+        assert batch[k].regular == batch.regular[k]
+    np.testing.assert_array_equal(batch[-1].qdd, rows[-1].qdd)
+    part = batch[1:]
+    assert isinstance(part, cd.ForwardDynamicsBatch) and len(part) == N - 1
+    np.testing.assert_array_equal(part.qdd, batch.qdd[1:])
+    for twin in (copy.copy(batch), copy.deepcopy(batch), pickle.loads(pickle.dumps(batch))):
+        assert len(twin) == N and not twin.qdd.flags.writeable
+        np.testing.assert_array_equal(twin.ee_wrenches, batch.ee_wrenches)
+
+
+def test_a_batch_of_read_only_inputs_uses_the_compiled_kernel(servicer):
+    """Read-only arguments are copied, not passed on: the parallel kernel would compile a
+    second variant, half a minute, that ``coopdyn compile`` does not build (found by a helper)."""
+    from coopdyn.batch import _batch_kernels
+    system, state = servicer
+    n, N = system.n_joints, 2
+    X = [np.tile(a, (N, 1)) for a in (state.base_position, state.base_quaternion,
+                                      state.base_twist, state.q, state.qd)]
+    tau, fb = np.ones((N, n)), np.ones((N, 6))
+    first = cd.forward_dynamics_batch(system, *X, tau, fb)
+    for a in X + [tau, fb]:
+        a.setflags(write=False)
+    again = cd.forward_dynamics_batch(system, *X, tau, fb)
+    np.testing.assert_array_equal(again.qdd, first.qdd)
+    assert len(_batch_kernels().forward_batch.signatures) == 1
+
+
 def test_station_keeping_keeps_no_state_between_calls(servicer):
     # Its attitude inertia is fixed when it is built, not taken from whichever state it meets
     # first: the same call gives the same wrench whatever was called before.

@@ -282,6 +282,7 @@ def test_entry_points_receive_only_checked_arrays():
     kernel as the checked float64 C array: lists, float32, read-only and strided inputs give
     exactly the result of the plain array, and the kernel's own dispatcher agrees."""
     from coopdyn._jit import Entry
+    from coopdyn._packed import slot
     from coopdyn.algorithms import constrained, forward
 
     s = cd.examples.load()
@@ -294,12 +295,12 @@ def test_entry_points_receive_only_checked_arrays():
     ref = cd.forward_dynamics(s, st, tau, base_wrench=fb)
     for form in (tau.tolist(), tau.astype(np.float32), read_only, np.repeat(tau, 2)[::2]):
         got = cd.forward_dynamics(s, st, form, base_wrench=np.repeat(fb, 3)[::3])
-        np.testing.assert_array_equal(got[0], ref[0])
+        np.testing.assert_array_equal(slot(got, 0), slot(ref, 0))
     f_int = rng.normal(size=(s.n_arms, 6))
     inv = cd.inverse_dynamics(s, st, ref.qdd, internal_wrenches=f_int)
     for form in (f_int.tolist(), np.asfortranarray(f_int)):
         got = cd.inverse_dynamics(s, st, np.repeat(ref.qdd, 2)[::2], internal_wrenches=form)
-        np.testing.assert_array_equal(got[0], inv[0])
+        np.testing.assert_array_equal(slot(got, 0), slot(inv, 0))
     # read-only inputs (other results, State fields) reach the kernels declared to only read
     # them (Entry(inputs=...)) without a copy, and give the writeable copy's result exactly
     writeable = ref.qdd.copy()
@@ -320,7 +321,7 @@ def test_entry_points_receive_only_checked_arrays():
     forward.forward_state_into(*args, outs[2])       # through the dispatcher
     np.testing.assert_array_equal(outs[0], outs[1])
     np.testing.assert_array_equal(outs[1], outs[2])
-    np.testing.assert_array_equal(outs[2], ref[0])
+    np.testing.assert_array_equal(outs[2], slot(ref, 0))
 
 
 def test_base_rows_from_composites_equal_crba():

@@ -12,13 +12,15 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn.algorithms import constrained as _fd
-from coopdyn.dynamics import _nonfinite
+from coopdyn._packed import Packed, slot
+from coopdyn.dynamics import ForwardDynamics, _nonfinite
 from coopdyn.state import UNIT_QUATERNION_TOLERANCE, real_array
 
 
-class ForwardDynamicsBatch(tuple):
-    """Result of :func:`forward_dynamics_batch`: the fields of :class:`~coopdyn.ForwardDynamics` with a
-    leading axis of ``N`` states (read-only).
+class ForwardDynamicsBatch(Packed):
+    """Result of :func:`forward_dynamics_batch` (read-only): the :class:`~coopdyn.ForwardDynamics`
+    of ``N`` states, as a sequence (``len``, ``batch[i]``, iteration, a slice is a batch) and
+    as its fields with a leading axis of ``N`` states.
 
     qdd : (N, n) joint accelerations, rad/s² or m/s².
     base_acc : (N, 6) base-twist derivatives ``[ω̇; v̇]``, base frame, rad/s² and m/s²
@@ -30,6 +32,8 @@ class ForwardDynamicsBatch(tuple):
     """
 
     __slots__ = ()
+    _fields = ForwardDynamics._fields
+    _shown = ("regular",)
 
     def __new__(cls, out: np.ndarray, n: int, m: int):
         out.setflags(False)              # read-only; positional is twice as fast as write=False
@@ -37,33 +41,44 @@ class ForwardDynamicsBatch(tuple):
 
     @property
     def base_acc(self) -> np.ndarray:
-        return self[0][:, :6]
+        return slot(self, 0)[:, :6]
 
     @property
     def qdd(self) -> np.ndarray:
-        return self[0][:, 6:6 + self[1]]
+        return slot(self, 0)[:, 6:6 + slot(self, 1)]
 
     @property
     def payload_acc(self) -> np.ndarray:
-        n = self[1]
-        return self[0][:, 6 + n:12 + n]
+        n = slot(self, 1)
+        return slot(self, 0)[:, 6 + n:12 + n]
 
     @property
     def ee_wrenches(self) -> np.ndarray:
-        n, m = self[1], self[2]
-        return self[0][:, 12 + n:12 + n + 6 * m].reshape(-1, m, 6)
+        n, m = slot(self, 1), slot(self, 2)
+        return slot(self, 0)[:, 12 + n:12 + n + 6 * m].reshape(-1, m, 6)
 
     @property
     def regular(self) -> np.ndarray:
-        return self[0][:, -1] == _fd.STATUS_OK
+        return slot(self, 0)[:, -1] == _fd.STATUS_OK
 
     def __len__(self) -> int:
-        return int(self[0].shape[0])
+        return int(slot(self, 0).shape[0])
+
+    def __getitem__(self, index):
+        """State ``index``'s :class:`~coopdyn.ForwardDynamics`, or a slice's batch."""
+        out, n, m = tuple.__iter__(self)
+        if isinstance(index, slice):
+            return ForwardDynamicsBatch(out[index], n, m)
+        return ForwardDynamics((out[index], n, m))
+
+    def __iter__(self):
+        return (self[i] for i in range(len(self)))
 
 
 def _batch(name: str, value, rows: int, width: int) -> np.ndarray:
-    """``value`` as a (rows, width) float64 C array; one row may be given as a (width,) vector."""
-    a = np.ascontiguousarray(real_array(name, value))
+    """``value`` as a (rows, width) float64 writeable C array (the one variant of the kernel
+    ``coopdyn compile`` builds); one row may be given as a (width,) vector."""
+    a = np.require(real_array(name, value), requirements="CW")
     if rows == 1 and a.shape == (width,):
         a = a.reshape(1, width)
     if a.shape != (rows, width):

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from coopdyn._jit import Entry
-from coopdyn._packed import Packed
+from coopdyn._packed import Packed, slot
 from coopdyn.algorithms import aba as _aba
 from coopdyn.algorithms import consistent as _cons
 from coopdyn.algorithms import constrained as _fd
@@ -53,25 +53,25 @@ class ForwardDynamics(Packed):
 
     @property
     def base_acc(self) -> np.ndarray:
-        return self[0][:6]
+        return slot(self, 0)[:6]
 
     @property
     def qdd(self) -> np.ndarray:
-        return self[0][6:6 + self[1]]
+        return slot(self, 0)[6:6 + slot(self, 1)]
 
     @property
     def payload_acc(self) -> np.ndarray:
-        n = self[1]
-        return self[0][6 + n:12 + n]
+        n = slot(self, 1)
+        return slot(self, 0)[6 + n:12 + n]
 
     @property
     def ee_wrenches(self) -> np.ndarray:
-        n, m = self[1], self[2]
-        return self[0][12 + n:12 + n + 6 * m].reshape(m, 6)
+        n, m = slot(self, 1), slot(self, 2)
+        return slot(self, 0)[12 + n:12 + n + 6 * m].reshape(m, 6)
 
     @property
     def regular(self) -> bool:
-        return bool(self[0][-1] == _fd.STATUS_OK)
+        return bool(slot(self, 0)[-1] == _fd.STATUS_OK)
 
 
 class InverseDynamics(Packed):
@@ -94,16 +94,16 @@ class InverseDynamics(Packed):
 
     @property
     def tau(self) -> np.ndarray:
-        return self[0][:self[1]]
+        return slot(self, 0)[:slot(self, 1)]
 
     @property
     def ee_wrenches(self) -> np.ndarray:
-        n, m = self[1], self[2]
-        return self[0][n:n + 6 * m].reshape(m, 6)
+        n, m = slot(self, 1), slot(self, 2)
+        return slot(self, 0)[n:n + 6 * m].reshape(m, 6)
 
     def _after_wrenches(self, k: int) -> np.ndarray:
-        o = self[1] + 6 * self[2] + 6 * k
-        return self[0][o:o + 6]
+        o = slot(self, 1) + 6 * slot(self, 2) + 6 * k
+        return slot(self, 0)[o:o + 6]
 
     @property
     def base_acc(self) -> np.ndarray:
@@ -119,8 +119,8 @@ class InverseDynamics(Packed):
 
     @property
     def closure_residual(self) -> np.ndarray:
-        n, m = self[1], self[2]
-        return self[0][n + 6 * m + 18:n + 12 * m + 18].reshape(m, 6)
+        n, m = slot(self, 1), slot(self, 2)
+        return slot(self, 0)[n + 6 * m + 18:n + 12 * m + 18].reshape(m, 6)
 
 
 def _ee(system, value, *, name: str = "ee_wrenches", read_only: bool = False) -> np.ndarray:

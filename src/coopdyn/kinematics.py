@@ -13,7 +13,7 @@ from collections import namedtuple
 import numpy as np
 
 from coopdyn._jit import Entry
-from coopdyn._packed import Packed
+from coopdyn._packed import Packed, slot
 from coopdyn.algorithms import closure as _closure
 from coopdyn.algorithms import momentum as _mom
 from coopdyn.algorithms import observables as _obs
@@ -93,24 +93,24 @@ class Kinematics(Packed):
 
     @property
     def base_pose(self) -> np.ndarray:
-        return self[0][0]
+        return slot(self, 0)[0]
 
     @property
     def link_poses(self) -> np.ndarray:
-        return self[0][1:self[1] + 1]
+        return slot(self, 0)[1:slot(self, 1) + 1]
 
     @property
     def ee_poses(self) -> np.ndarray:
-        n, m = self[1], self[2]
-        return self[0][n + 1:n + 1 + m]
+        n, m = slot(self, 1), slot(self, 2)
+        return slot(self, 0)[n + 1:n + 1 + m]
 
     @property
     def payload_pose(self) -> np.ndarray | None:
-        return self[0][-1] if self[4] else None
+        return slot(self, 0)[-1] if slot(self, 4) else None
 
     @property
     def closure_error(self) -> np.ndarray:
-        return self[3]
+        return slot(self, 3)
 
 
 def forward_kinematics(system, state: State) -> Kinematics:
