@@ -81,6 +81,12 @@ def test_baumgarte_gains_are_checked(servicer):
     with pytest.raises(ValueError, match="baumgarte gains must be finite and ≥ 0"):
         cd.forward_dynamics(s, st, tau, baumgarte=(-1.0, 1.0))
     assert cd.forward_dynamics(s, st, tau, baumgarte=(4.0, 4.0)).regular
+    bare = cd.System(dataclasses.replace(s.description, payload=None))
+    for gains in [(-1.0, np.nan), ("1", "2"), (True, False), (1.0, 2.0, 3.0)]:
+        for system in (s, bare):          # before: without a payload, never checked
+            with pytest.raises(ValueError, match="baumgarte"):
+                cd.forward_dynamics(system, st, tau, baumgarte=gains)
+    assert cd.forward_dynamics(bare, st, tau, baumgarte=(np.float32(4.0), 4)).regular
 
 
 def test_momentum_argument_is_checked(servicer):
@@ -194,18 +200,34 @@ def test_arguments_that_are_not_real_numbers_are_named(servicer, value, words):
 
 
 def test_a_fixed_base_ignores_base_arguments_alike():
-    """Before: inverse_dynamics checked base_acc's shape on a fixed base (documented as
-    ignored), where rnea and consistent_accelerations took anything."""
+    """A fixed base checks the shape and type of base_acc and base_wrench, as forward_dynamics
+    checks base_wrench, and ignores their values, NaN included. Before, inverse_dynamics
+    checked base_acc only, rnea and consistent_accelerations took anything (text included)."""
     system = cd.examples.load("fixed_dual_arm")
     state = cd.close_chain(system, cd.State.at_rest(system))
     qdd = cd.consistent_accelerations(system, state, np.zeros(6))[0]
     plain = cd.inverse_dynamics(system, state, qdd)
-    for kwargs in (dict(base_acc=np.zeros(3)), dict(base_wrench=[np.nan] * 6)):
+    for kwargs in (dict(base_acc=np.ones(6)), dict(base_wrench=[np.nan] * 6)):
         other = cd.inverse_dynamics(system, state, qdd, **kwargs)
         assert np.array_equal(other.tau, plain.tau), kwargs
-        cd.rnea(system, state, qdd, **{k: v for k, v in kwargs.items() if k == "base_acc"})
         assert np.array_equal(cd.consistent_accelerations(system, state, np.zeros(6), **kwargs)[0],
                               qdd)
+    for got, want in zip(cd.rnea(system, state, qdd, base_acc=[np.nan] * 6),
+                         cd.rnea(system, state, qdd)):
+        np.testing.assert_array_equal(got, want)
+    calls = [lambda **kw: cd.inverse_dynamics(system, state, qdd, **kw),
+             lambda **kw: cd.consistent_accelerations(system, state, np.zeros(6), **kw),
+             lambda **kw: cd.forward_dynamics(system, state, qdd, **kw)]
+    for call in calls:
+        for name in ("base_acc", "base_wrench"):
+            if name == "base_acc" and call is calls[2]:
+                continue
+            with pytest.raises(ValueError, match=fr"{name} must have shape \(6,\)"):
+                call(**{name: np.zeros(3)})
+            with pytest.raises(TypeError, match=name):
+                call(**{name: "hello"})
+    with pytest.raises(ValueError, match=r"base_acc must have shape \(6,\)"):
+        cd.rnea(system, state, qdd, base_acc=np.zeros(3))
 
 
 def test_arm_indices_may_be_numpy_integers(servicer):
@@ -294,3 +316,37 @@ def test_empty_trajectories_and_numpy_meta(servicer, tmp_path):
     meta = cd.Trajectory.load(tmp_path / "t.npz").meta
     assert meta["gain"] == 2.5 and meta["ids"] == [0, 1, 2]
 
+
+
+def test_internal_wrenches_requires_its_wrenches(servicer):
+    """Before: None became the empty "none given" array, and the kernel read past it."""
+    s, st = servicer
+    with pytest.raises(TypeError, match="internal_wrenches: ee_wrenches must be an"):
+        cd.internal_wrenches(s, st, None)
+
+
+def test_a_preferred_qdd_does_not_loosen_the_refusal():
+    """The residual does not depend on qdd_preferred, so neither does its scale (before: a
+    preference of 1e8 raised the demand until an impossible motion passed; found by a helper)."""
+    rng = np.random.default_rng(8)
+    case = make_case(rng, random_description(rng, [3, 3], base="fixed"))
+    for pref in (None, np.full(6, 1e8)):
+        with pytest.raises(ValueError, match="cannot give the payload this acceleration"):
+            cd.consistent_accelerations(case.system, case.state, np.ones(6), qdd_preferred=pref)
+
+
+def test_simulate_takes_numpy_booleans_for_baumgarte(servicer):
+    """As ``projection`` does (before: ``np.True_`` was refused as "not a pair of numbers")."""
+    s, st = servicer
+    on = cd.simulate(s, st, 0.002, 1e-3, baumgarte=np.True_)
+    assert on.meta["baumgarte"] == list(cd.simulation.baumgarte_gains(1e-3))
+    assert cd.simulate(s, st, 0.002, 1e-3, baumgarte=np.False_).meta["baumgarte"] == [0.0, 0.0]
+
+
+def test_project_velocity_checks_its_metric_on_every_system():
+    """Before: a single arm, or arms without a payload, returned early and took any metric."""
+    for name in ("single_arm_servicer", "dual_arm_servicer"):
+        s = cd.examples.load(name)
+        for system in (s, cd.System(dataclasses.replace(s.description, payload=None))):
+            with pytest.raises(ValueError, match="metric must be 'kinetic' or 'euclidean'"):
+                cd.project_velocity(system, cd.State.at_rest(system), metric="bogus")

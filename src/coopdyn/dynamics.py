@@ -15,6 +15,8 @@ Frames (DESIGN.md): ``base_wrench`` ``[n; f]`` acts at the base origin in base c
 
 from __future__ import annotations
 
+import numbers
+
 import numpy as np
 
 from coopdyn._jit import Entry
@@ -142,9 +144,13 @@ def _ee(system, value, *, name: str = "ee_wrenches", read_only: bool = False) ->
 def check_baumgarte(gains) -> tuple[float, float]:
     """Boundary check of Baumgarte gains ``(k_p, k_d)``: two finite numbers ≥ 0 (1/s², 1/s)."""
     try:
-        kp, kd = (float(g) for g in gains)
-    except (TypeError, ValueError):
-        raise ValueError(f"baumgarte must be a pair (k_p, k_d) of numbers, got {gains!r}") from None
+        pair = tuple(gains)
+    except TypeError:
+        pair = ()
+    if len(pair) != 2 or not all(isinstance(g, numbers.Real) and not isinstance(g, (bool, np.bool_))
+                                 for g in pair):
+        raise ValueError(f"baumgarte must be a pair (k_p, k_d) of numbers, got {gains!r}")
+    kp, kd = float(pair[0]), float(pair[1])
     if not (np.isfinite(kp) and np.isfinite(kd) and kp >= 0.0 and kd >= 0.0):
         raise ValueError(f"baumgarte gains must be finite and ≥ 0, got ({kp:g}, {kd:g})")
     return kp, kd
@@ -167,8 +173,18 @@ def _one_base_argument(what: str, base_acc, base_wrench) -> None:
     """Free-flying takes ``base_acc`` (the base wrench follows), free-floating under thrust
     ``base_wrench`` (the base acceleration follows): never both."""
     if base_acc is not None and base_wrench is not None:
-        raise ValueError(f"{what}: give base_acc (the base wrench is then solved) or "
-                         "base_wrench (the base acceleration is then solved), not both")
+        raise ValueError(f"{what}: give base_acc (the base's motion is then given) or "
+                         "base_wrench (its motion is then solved under that thrust), not both")
+
+
+def _base_input(name: str, value, fixed_base: bool) -> np.ndarray:
+    """An optional base vector (6,), zero when None; checked as :func:`forward_dynamics`
+    checks its ``base_wrench`` (shape and type; NaN is the kernel's), and zero for a fixed
+    base, which ignores it."""
+    if value is None:
+        return _ZERO6
+    value = check_vector(name, value, 6, finite=False, read_only=True)
+    return _ZERO6 if fixed_base else value
 
 
 def _nonfinite(what: str, **inputs):
@@ -195,10 +211,11 @@ def forward_dynamics(system, state: State, tau, base_wrench=None, *,
     tau = check_vector("tau", tau, m.n_joints, finite=False)
     fb = _ZERO6 if base_wrench is None else check_vector("base_wrench", base_wrench, 6, finite=False)
     extra = _NO_EXTRA
-    if baumgarte is not None and m.has_payload:
-        from coopdyn.algorithms.baumgarte import baumgarte_rhs  # compiled only when asked for
-        extra = baumgarte_rhs(m.bodies, m.arms, m.system, state._buffer,
-                              *check_baumgarte(baumgarte))
+    if baumgarte is not None:
+        gains = check_baumgarte(baumgarte)   # checked even where no closure needs them
+        if m.has_payload:
+            from coopdyn.algorithms.baumgarte import baumgarte_rhs  # compiled only when asked for
+            extra = baumgarte_rhs(m.bodies, m.arms, m.system, state._buffer, *gains)
     n_arms = m.n_arms
     out = np.empty(m.n_joints + 12 + 6 * n_arms + 1)
     _FORWARD.call(m.bodies, m.arms, m.system, state._buffer, tau, fb, extra, out)
@@ -234,10 +251,8 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
     _one_base_argument("inverse_dynamics", base_acc, base_wrench)
     if internal_wrenches is not None:
         require_payload(system, "inverse_dynamics: internal_wrenches")
-    ab = _ZERO6 if solve_base or m.fixed_base else check_vector(    # a fixed base: ignored
-        "base_acc", base_acc, 6, finite=False, read_only=True)
-    known = _ZERO6 if base_wrench is None or m.fixed_base else check_vector(
-        "base_wrench", base_wrench, 6, finite=False, read_only=True)
+    ab = _base_input("base_acc", base_acc, m.fixed_base)
+    known = _base_input("base_wrench", base_wrench, m.fixed_base)
     f_int = _ee(system, internal_wrenches, name="internal_wrenches", read_only=True)
     out = np.empty(m.n_joints + 12 * m.n_arms + 19)
     _INVERSE.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab, solve_base, known, f_int, out)
@@ -263,23 +278,27 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     term of the demand: the payload, velocity and base accelerations the grasps need; the
     grasp Jacobian's singular values below 1e-5 of its largest count as zero, so a system
     conditioned worse than that is refused too), or for ``base_acc`` together with
-    ``base_wrench`` (in every base mode). A fixed base ignores either.
+    ``base_wrench`` (in every base mode). A fixed base ignores either (after checking its
+    shape).
     """
     check_state(system, state)
     require_payload(system, "consistent_accelerations")
     _one_base_argument("consistent_accelerations", base_acc, base_wrench)
     m = system.model
     a_o = check_vector("payload_acc", payload_acc, 6, read_only=True)
-    if m.fixed_base:
-        mode, ab = _cons.FIXED, _ZERO6
-    elif base_acc is None:
+    finite = not m.fixed_base            # a fixed base checks them as its other calls do
+    ab = None if base_acc is None else check_vector("base_acc", base_acc, 6, finite=finite,
+                                                    read_only=True)
+    known = _ZERO6 if base_wrench is None else check_vector("base_wrench", base_wrench, 6,
+                                                             finite=finite, read_only=True)
+    if m.fixed_base:                     # and ignores them
+        mode, ab, known = _cons.FIXED, _ZERO6, _ZERO6
+    elif ab is None:
         mode, ab = _cons.FREE_FLOATING, _ZERO6
     else:
-        mode, ab = _cons.FREE_FLYING, check_vector("base_acc", base_acc, 6, read_only=True)
+        mode = _cons.FREE_FLYING
     pref = np.zeros(m.n_joints) if qdd_preferred is None else check_vector(
         "qdd_preferred", qdd_preferred, m.n_joints, read_only=True)
-    known = _ZERO6 if base_wrench is None or m.fixed_base else check_vector(
-        "base_wrench", base_wrench, 6, read_only=True)
     n = m.n_joints
     out = np.empty(n + 8)
     _CONSISTENT.call(m.bodies, m.arms, m.system, state._buffer, a_o, ab, known, mode, pref, out)
@@ -318,8 +337,7 @@ def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np
     check_state(system, state)
     m = system.model
     qdd = check_vector("qdd", qdd, m.n_joints, finite=False, read_only=True)
-    ab = _ZERO6 if base_acc is None or m.fixed_base else check_vector("base_acc", base_acc, 6,
-                                                                     finite=False, read_only=True)
+    ab = _base_input("base_acc", base_acc, m.fixed_base)
     fb, tau, finite = _RNEA.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab,
                                  _ee(system, ee_wrenches, read_only=True))
     if not finite:
@@ -394,6 +412,8 @@ def internal_wrenches(system, state: State, ee_wrenches) -> np.ndarray:
 
     ee_wrenches : (m, 6) by each EE on the payload, world, about the EE origin, N·m and N;
     the result in the same frame and units."""
+    if ee_wrenches is None:              # required here: _ee reads None as "none given"
+        raise TypeError("internal_wrenches: ee_wrenches must be an (m, 6) array, got None")
     return _dist.internal_part(_offsets(system, state, "internal_wrenches"), _grasp_length_sq(system),
                                _ee(system, ee_wrenches))
 

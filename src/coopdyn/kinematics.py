@@ -344,6 +344,8 @@ def project_velocity(system, state: State, *, metric: str = "kinetic") -> State:
     Returns a state with projected ``base_twist`` and ``qd``.
     """
     check_state(system, state)
+    if metric not in ("kinetic", "euclidean"):
+        raise ValueError(f"metric must be 'kinetic' or 'euclidean', got {metric!r}")
     if _closes_trivially(system):
         return state
     f = _frames(system, state)
@@ -353,10 +355,8 @@ def project_velocity(system, state: State, *, metric: str = "kinetic") -> State:
     if metric == "kinetic":
         Winv = np.linalg.inv(_closure.kinetic_metric(m.bodies, m.arms, m.system, f.E, f.r, f.Rb,
                                                      f.pb, f.Rw, f.pw, f.ee_R, f.ee_p))
-    elif metric == "euclidean":
-        Winv = np.eye(nb + m.n_joints)
     else:
-        raise ValueError(f"metric must be 'kinetic' or 'euclidean', got {metric!r}")
+        Winv = np.eye(nb + m.n_joints)
     nu = np.concatenate([state.base_twist[:nb], state.qd])
     nu = _closure.project_velocity_kernel(G, Winv, nu)
     return state.replace(base_twist=nu[:6] if nb else state.base_twist, qd=nu[nb:])

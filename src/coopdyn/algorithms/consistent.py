@@ -137,13 +137,14 @@ def accelerations_for_payload(bodies, arms, system, q, qd, Rb, pb, Vb, payload_a
         base_term = matvec(Jb, Hbb_c0)
         rhs += base_term
         demand = max(demand, np.max(np.abs(base_term)))
-    # least-norm least-squares change from the preferred q̈: x = q̈* + Jq⁺ (rhs − Jq q̈*)
-    preferred = matvec(Jq, qdd_preferred)
-    demand = max(demand, np.max(np.abs(preferred)))
-    x = qdd_preferred + least_norm_solve(Jq, rhs - preferred)
+    # the least-squares q̈ nearest the preferred q̈*: x = q̈* + Jq⁺ (rhs − Jq q̈*), as
+    # x₀ + (1 − Jq⁺ Jq) q̈* with x₀ = Jq⁺ rhs, whose residual (the test) q̈* cannot change
+    x0 = least_norm_solve(Jq, rhs)
+    residual = matvec(Jq, x0) - rhs
+    x = x0 + qdd_preferred - least_norm_solve(Jq, matvec(Jq, qdd_preferred))
     if mode == FREE_FLOATING:
         ab = -(Hbb_c0 + matvec(Hbb_Hbq, x))
-    return x, ab, matvec(Jq, x) - rhs, demand
+    return x, ab, residual, demand
 
 
 @jit

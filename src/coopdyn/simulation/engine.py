@@ -368,9 +368,9 @@ def _check_options(method, controller, progress, projection, save_every) -> None
 
 def _baumgarte(gains, dt) -> tuple[float, float]:
     """``(k_p, k_d)``: zero when off (None or False), :func:`baumgarte_gains` for True."""
-    if gains is None or gains is False:
-        return 0.0, 0.0
-    return baumgarte_gains(dt) if gains is True else check_baumgarte(gains)
+    if isinstance(gains, (bool, np.bool_)):
+        return baumgarte_gains(dt) if gains else (0.0, 0.0)
+    return (0.0, 0.0) if gains is None else check_baumgarte(gains)
 
 
 def _command(controller, t, x, n, wfun, fixed):
