@@ -539,3 +539,22 @@ def test_trajectory_diagnostics_equal_the_api_at_each_saved_state(name):
                        scale=np.abs(tr.ee_wrenches[k]).max())
         else:
             assert_rel(tr.payload_pose[k], np.eye(4), 0.0)
+
+
+def test_a_trajectory_checks_the_shape_of_every_array():
+    """Before: only the row counts were checked, and ``to_csv`` failed later with an IndexError."""
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    tr = cd.simulate(system, state, 0.003, 1e-3)
+    n = system.n_joints
+    bad = {"qd": (np.zeros((4, 3)), rf"qd must have shape \(T, {n}\)"),
+           "payload_pose": (np.zeros((4, 2)), r"payload_pose must have shape \(T, 4, 4\)"),
+           "q": (np.zeros(4), r"q must have shape \(T, n\)"),
+           "ee_wrenches": (np.zeros((4, 3, 6)), r"ee_wrenches must have shape \(T, 2, 6\)"),
+           "kinetic_energy": (np.zeros((4, 1)), r"kinetic_energy must have shape \(T\)"),
+           "tau": (np.zeros((3, n)), "tau has 3 rows, t has 4"),
+           "t": (np.array([0.0, 1.0, 1.0, 2.0]), "t must be finite and increasing")}
+    for name, (value, message) in bad.items():
+        with pytest.raises(ValueError, match=f"^Trajectory.{message}"):
+            replace(tr, **{name: value})
+    assert len(replace(tr, q=tr.q.copy())) == 4 and len(tr.slice(slice(0, 0))) == 0

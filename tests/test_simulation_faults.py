@@ -655,3 +655,19 @@ def test_an_adaptive_run_that_cannot_keep_up_stops_instead_of_crawling(monkeypat
     assert tr.status == "diverged" and "too fast to follow" in tr.message
     assert "more than 300 steps" in tr.message and "joint rates up to" in tr.message
     assert tr.t[-1] < 0.1 and np.all(np.isfinite(tr.q))
+
+
+@pytest.mark.parametrize("method", ["rk4", "rk45", "dop853"])
+def test_an_overflowing_command_is_a_status_without_numpy_warnings(method):
+    """Before: rk45 and dop853 also printed NumPy's overflow warnings from scipy's solver."""
+    system = cd.examples.load()
+    state = cd.close_chain(system, cd.State.at_rest(system))
+    n = system.n_joints
+
+    def huge(t, x):
+        return np.full(n, 1e200 if t >= 0.005 else 0.0), None
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        tr = cd.simulate(system, state, duration=0.01, dt=1e-3, controller=huge, method=method)
+    assert tr.status == "nan" and 0.004 <= tr.t[-1] <= 0.006, (tr.status, tr.t[-1])

@@ -33,10 +33,14 @@ def stage_status(fd_status: int, allow_redundant: bool) -> int:
 
 
 def adaptive_run(system, run, x, k0, dt, steps, tau, fb, profile, opts, method, rtol, atol):
+    """``steps`` output intervals of :func:`_adaptive_step` recorded into ``run``. An overflow
+    inside a step is reported by its status, as by rk4's compiled loop, without the NumPy
+    warnings scipy's solver would print."""
     for i in range(steps):
         k = k0 + i
-        x_next, status, xd, a_o, f_e, f0, dW, dW_abs, thrust = _adaptive_step(
-            system, x, k * dt, dt, tau, fb, profile, opts, method, rtol, atol)
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            x_next, status, xd, a_o, f_e, f0, dW, dW_abs, thrust = _adaptive_step(
+                system, x, k * dt, dt, tau, fb, profile, opts, method, rtol, atol)
         r = run.slot(k)
         run.writing = True                    # a Ctrl-C until the count leaves row r mixed
         run.X[r], run.XD[r], run.AO[r], run.FE[r], run.FB[r] = x, xd, a_o, f_e, f0

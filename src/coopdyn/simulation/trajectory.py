@@ -20,6 +20,11 @@ _ARRAYS = ("t", "q", "qd", "qdd", "base_position", "base_quaternion", "base_twis
            "base_wrench", "ee_wrenches", "internal_wrenches", "payload_reference",
            "potential_energy", "work")
 _SINCE = {"potential_energy", "work"}    # absent from files of earlier versions: NaN there
+_ROW = {"t": (), "kinetic_energy": (), "potential_energy": (), "work": (),
+        "base_position": (3,), "base_quaternion": (4,), "payload_pose": (4, 4),
+        "payload_reference": (4, 4), "q": ("n",), "qd": ("n",), "qdd": ("n",), "tau": ("n",),
+        "closure_error": ("m", 6), "ee_wrenches": ("m", 6), "internal_wrenches": ("m", 6)}
+"""The shape of one row of each array (``n`` joints, ``m`` arms); the others' is (6,)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,11 +103,24 @@ class Trajectory:
         except (TypeError, ValueError) as err:
             raise TypeError(f"Trajectory.meta must be JSON-serialisable: {err}") from None
         object.__setattr__(self, "meta", meta)
-        n_rows = self.t.shape[0]
+        self._check_shapes()
+
+    def _check_shapes(self) -> None:
+        """Every array has ``t``'s rows and its own row shape (:data:`_ROW`); ``t`` increases."""
+        if self.t.ndim != 1:
+            raise ValueError(f"Trajectory.t must have shape (T,), got {self.t.shape}")
+        sizes = {"n": self.q.shape[1] if self.q.ndim == 2 else "n",     # a symbol: no match
+                 "m": self.closure_error.shape[1] if self.closure_error.ndim == 3 else "m"}
         for name in _ARRAYS:
-            if getattr(self, name).shape[0] != n_rows:
-                raise ValueError(f"Trajectory.{name} has {getattr(self, name).shape[0]} rows, "
-                                 f"t has {n_rows}")
+            a = getattr(self, name)
+            row = tuple(sizes.get(k, k) for k in _ROW.get(name, (6,)))
+            if a.shape[1:] != row or a.ndim == 0:
+                shape = ", ".join(map(str, ("T",) + row))
+                raise ValueError(f"Trajectory.{name} must have shape ({shape}), got {a.shape}")
+            if a.shape[0] != self.t.shape[0]:
+                raise ValueError(f"Trajectory.{name} has {a.shape[0]} rows, t has {self.t.shape[0]}")
+        if not (np.all(np.isfinite(self.t)) and np.all(np.diff(self.t) > 0)):
+            raise ValueError("Trajectory.t must be finite and increasing")
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
