@@ -90,6 +90,8 @@ def test_a_closure_error_names_the_arm_and_keeps_what_was_reached():
     assert err.closure_errors.shape == (3,) and err.closure_errors[2] == err.closure_errors.max()
     assert isinstance(err.state, cd.State) and err.iterations >= 1
     np.testing.assert_array_equal(err.state.base_position, start.base_position)
+    assert err.iterations == 100              # and the likely cause, an unreachable grasp, named
+    assert str(err).endswith("and check that every grasp is within its arm's reach")
     with pytest.raises(cd.ClosureError, match="iteration limit \\(1\\) was reached"):
         cd.close_chain(system, cd.State.at_rest(system).replace(
             q=cd.State.at_rest(system).q + 0.05), max_iterations=1)

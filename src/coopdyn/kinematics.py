@@ -316,6 +316,11 @@ def _near(model, q: np.ndarray, start: np.ndarray) -> np.ndarray:
     return q
 
 
+_FAR_FROM_CLOSED = 1e-2
+"""A closure error (rad or m) that a Newton iteration which ran out of iterations has not even
+brought near: the likelier cause is then a grasp out of reach, not too few iterations."""
+
+
 def _closure_failure(system, reached: State, err: float, tol: float, iterations: int,
                      max_iterations: int, move_first_arm: bool) -> ClosureError:
     """The :class:`ClosureError` of a :func:`close_chain` that stopped at ``reached``: it names
@@ -325,6 +330,8 @@ def _closure_failure(system, reached: State, err: float, tol: float, iterations:
     if iterations >= max_iterations:
         advice = (f"the iteration limit ({max_iterations}) was reached: raise max_iterations or "
                   "start nearer a closed configuration")
+        if err > _FAR_FROM_CLOSED:
+            advice += ", and check that every grasp is within its arm's reach"
     elif err < 1e-12:
         advice = f"the tolerance is below the rounding level reached here ({err:.1e})"
     else:
