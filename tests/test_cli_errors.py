@@ -434,6 +434,8 @@ def test_summary_json_records_the_resolved_scenario(tmp_path):
     assert settings["outputs"]["files"] == ["summary"]
     again = build_scenario(settings, tmp_path / "again.yaml")      # a scenario file itself
     assert again.spec.controller == build_scenario(short(), path).spec.controller
+    assert not [w for w in again.warnings if "rk4" in w]   # before: rtol and atol, which
+    assert "rtol" not in settings["simulation"]             # rk4 ignores, warned
 
 
 def test_ctrl_c_while_the_library_loads_is_one_line(monkeypatch, capsys):
@@ -536,6 +538,18 @@ def test_a_misspelled_system_key_is_checked_as_the_scenario_run_reads(tmp_path):
     for command in ("check", "run"):
         one_error_line(invoke(command, path), "system: required field is missing",
                        "sytem: unknown key")
+
+
+def test_check_says_which_configuration_it_closed(tmp_path):
+    """initial.joints that do not fit: the grasps are checked at home, and check says so
+    (before: "at the initial configuration")."""
+    path = write(tmp_path / "s.yaml", "system: dual_arm_servicer\ninitial:\n  joints:\n"
+                                      "    left: [0.1, 0.2, 0.3]\n")
+    r = invoke("check", path)
+    assert r.exit_code == 2 and "has 3 values but arm 'left' has 7 joints" in r.output
+    assert "grasps at the home configuration (initial.joints does not fit): close" in r.stdout
+    r = invoke("check", write(tmp_path / "ok.yaml", "system: dual_arm_servicer\n"))
+    assert r.exit_code == 0 and "grasps at the initial configuration: close" in r.stdout
 
 
 def test_an_empty_file_name_is_named(tmp_path):

@@ -350,6 +350,7 @@ def test_kinetic_energy_names_its_bodies_and_flags_rounding(tmp_path):
     assert low <= 0.0 and high >= 2.0 * level                       # flat, not 1e-17 of noise
     drift = _panel(fig, "linear momentum drift")                     # free floating at 1e-16
     assert "rounding level only" in _texts(drift)
+    assert "× the momentum" not in _texts(drift)   # a zero momentum: the bound is in N·s
     moving = plots.momentum_closure_figure(*synthetic_trajectory(duration=0.4, dt=0.01))
     assert "rounding" not in _texts(_panel(moving, "energy"))
     assert "payload" in _panel(moving, "energy").get_ylabel()

@@ -45,6 +45,7 @@ class Report:
     closure: Closure | None
     scenario: Scenario | None = None
     problem: ModelError | None = None
+    start: str = ""                 # the configuration checked; "" for the kind's own
 
 
 def check_file(ref: str | Path) -> Report:
@@ -92,22 +93,23 @@ def _check_scenario(document: dict, path: Path) -> Report:
             system = load_system_field(spec.system, path)
         except ModelError:
             raise err from None
-        report = _closed_report(path, "scenario", system, _start(system, spec),
-                                closure_blame(spec, system))
-        return Report(path, "scenario", system, report.state, report.closure, None, err)
+        state, fits = _start(system, spec)
+        report = _closed_report(path, "scenario", system, state, closure_blame(spec, system))
+        return Report(path, "scenario", system, report.state, report.closure, None, err,
+                      "" if fits else "home configuration (initial.joints does not fit)")
     return Report(path, "scenario", scenario.system, scenario.state,
                   scenario.closure if _has_loop(scenario.system) else None, scenario)
 
 
-def _start(system: cd.System, spec: schema.ScenarioFile) -> cd.State:
-    """The scenario's initial joints at rest (home where they do not fit the system)."""
+def _start(system: cd.System, spec: schema.ScenarioFile) -> tuple[cd.State, bool]:
+    """The scenario's initial joints at rest, and whether they fit the system (if not: home)."""
     q = system.model.home
     if spec.initial.joints != "home":
         try:
             q = arm_values(system, spec.initial.joints, q, "initial.joints")
         except ModelError:
-            pass
-    return cd.State.at_rest(system, q=q)
+            return cd.State.at_rest(system, q=q), False
+    return cd.State.at_rest(system, q=q), True
 
 
 def _has_loop(system: cd.System) -> bool:
@@ -189,7 +191,8 @@ def masses_lines(system: cd.System) -> list[str]:
 
 def closure_line(report: Report) -> Text:
     """Whether the grasps close at the initial configuration."""
-    where = "initial configuration" if report.kind == "scenario" else "home configuration"
+    where = report.start or ("initial configuration" if report.kind == "scenario"
+                             else "home configuration")
     system, c = report.system, report.closure
     if not system.has_payload:
         return Text("grasps: no payload, the arms move independently")

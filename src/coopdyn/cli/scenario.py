@@ -350,6 +350,9 @@ def scenario_settings(s: Scenario) -> dict[str, Any]:
     doc["base"]["mode"] = s.base_mode
     if s.spec.initial.momentum is not None:          # the twist follows from the momentum
         doc["initial"]["base"].pop("twist")
+    if s.spec.simulation.integrator == "rk4":        # tolerances it ignores (path_warnings)
+        for key in ("rtol", "atol"):
+            doc["simulation"].pop(key)
     return doc
 
 

@@ -115,13 +115,14 @@ def _peak(values) -> float | None:
 def _rounding_note(what: str, values, unit: str, scale: float = 1.0, of: str = "") -> str:
     """'' unless ``values`` peak at most ``ROUNDING`` × ``scale`` (the size of ``of``, at
     least 1; without ``of``, 1 ``unit``): then floating-point rounding, not a signal, and a
-    note that says so."""
+    note that says so (relative to ``of`` where it exceeds 1 ``unit``, else in ``unit``)."""
     peak = _peak(values)
     if peak is None or peak > ROUNDING * max(1.0, scale):
         return ""
     if peak == 0.0:
         return f"{what}: zero throughout"
-    bound = f"$10^{{{int(round(np.log10(ROUNDING)))}}}$" + (f" × {of}" if of else f" {unit}")
+    relative = of and scale > 1.0        # below 1 unit the bound is absolute, whatever of is
+    bound = f"$10^{{{int(round(np.log10(ROUNDING)))}}}$" + (f" × {of}" if relative else f" {unit}")
     return f"{what}: rounding level only\n(max {peak:.1e} {unit}, under {bound})"
 
 
