@@ -410,3 +410,41 @@ def test_inverse_dynamics_against_rnea(case):
             F += ref.data.oMi[arm[0]].act(ref.data.f[arm[0]])
         F = pin.SE3(case.state.base_rotation, case.state.base_position).actInv(F)
         assert_rel(id_.base_wrench, np.concatenate([F.angular, F.linear]), what="support wrench")
+
+
+def test_a_urdf_arms_paper_frames_are_its_link_frames_turned_by_link_R():
+    """The paper's link frames have the joint axis as z; a URDF link need not (UR5's
+    shoulder turns about y). ``link_R`` carries the one into the other, as documented."""
+    from tests.urdf_cases import build_case
+    case = build_case("ur5")
+    R = case.system.model.bodies["link_R"]
+    assert not np.allclose(R, np.eye(3))                # the case where the frames differ
+    cm = paper.composite_matrices(case.system, case.state)
+    V = cm.V.reshape(-1, 6)
+    turned = np.concatenate([np.einsum("nij,nj->ni", R, V[:, :3]),
+                             np.einsum("nij,nj->ni", R, V[:, 3:])], axis=1)
+    assert_rel(turned, cd.link_velocities(case.system, case.state), what="link_R V")
+
+
+def test_the_papers_functions_check_their_arguments():
+    """Before: a scalar tau was broadcast, any 6m values were reshaped into wrenches, a NaN
+    rcond dropped the grasps, and a state of the wrong size read past the joint arrays."""
+    s = cd.examples.load()
+    st = cd.close_chain(s, cd.State.at_rest(s))
+    cm = paper.composite_matrices(s, st)
+    n = s.n_joints
+    bad = [(lambda: paper.forward_dynamics(cm, 1.0), r"tau must have shape \(14,\)"),
+           (lambda: paper.forward_dynamics(cm, np.ones(n), rcond=np.nan), "rcond must be in"),
+           (lambda: paper.reduced_dynamics(cm, 5.0), r"base_wrench must have shape \(6,\)"),
+           (lambda: paper.inverse_dynamics(cm, np.zeros(n), np.arange(12.0).reshape(6, 2)),
+            r"ee_wrenches must have shape \(2, 6\)"),
+           (lambda: paper.inverse_dynamics(cm, np.full(n, np.nan)), "qdd contains NaN"),
+           (lambda: paper.link_forces(cm, np.zeros(n), f_e=np.zeros(6)),
+            r"f_e must have shape \(12,\)"),
+           (lambda: paper.composite_matrices(s, st, xi=np.zeros((6, n))),
+            r"xi must have shape \(14, 6\)"),
+           (lambda: paper.composite_matrices(s, cd.State.at_rest(
+               cd.examples.load("fixed_dual_arm"))), "state.q has 12 entries but")]
+    for call, message in bad:
+        with pytest.raises(ValueError, match=message):
+            call()

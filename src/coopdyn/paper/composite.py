@@ -2,7 +2,11 @@
 
 Every link's quantities are in its own link frame, as the paper's ``ⁱV_j``: motion
 ``[ω; v_o]`` (v_o the velocity of the link-frame origin), force ``[n; f]`` about the
-link-frame origin. ``N`` is the number of links of all arms (= joints ``n``), ``m`` the
+link-frame origin. The link frames are the paper's, whose z axis is the joint axis (the
+compiled model's body frames): for a DH arm, its DH frames, the link frames of the public
+API (:func:`coopdyn.link_velocities`, ``prescribed_motion``); for a URDF arm whose joint
+axis is not its link's z axis, the URDF link frame turned by ``model.bodies["link_R"]``
+(a vector ``v`` here is ``link_R @ v`` in the URDF link frame). ``N`` is the number of links of all arms (= joints ``n``), ``m`` the
 number of arms; block ``i`` of a stacked vector is link ``i`` in the compiled model's
 order (arm by arm, base to tip). Everything is plain NumPy, one equation per line,
 readable and slow (dense, O(N³)): a reference, not a kernel.
@@ -157,39 +161,65 @@ class CompositeMatrices:
         return c
 
 
+def argument(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a finite float array of exactly ``shape``, or ValueError naming ``name``
+    (nothing is broadcast or reshaped: a reference must not guess)."""
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an array of numbers of shape {shape}, got "
+                         f"{type(value).__name__}") from None
+    if a.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return a
+
+
+def _stacked(name: str, value, N: int) -> np.ndarray:
+    """Per-link 6-vectors given as (N, 6) or stacked as the paper writes them (6N,) → (6N,)."""
+    if value is None:
+        return np.zeros(6 * N)
+    shape = (6 * N,) if np.ndim(value) == 1 else (N, 6)
+    return argument(name, value, shape).reshape(6 * N)
+
+
 def ee_wrenches_to_paper(cm: CompositeMatrices, ee_wrenches) -> np.ndarray:
     """DESIGN's ``ee_wrenches`` (m, 6) world ``[n; f]`` → the paper's ``f_e`` (6m,), EE frames;
     N·m and N.
 
     Both are exerted BY each end-effector ON the payload, about the EE origin.
     """
-    return cm.R_e.T @ np.asarray(ee_wrenches, float).reshape(6 * cm.m)
+    return cm.R_e.T @ argument("ee_wrenches", ee_wrenches, (cm.m, 6)).reshape(6 * cm.m)
 
 
 def ee_wrenches_from_paper(cm: CompositeMatrices, f_e) -> np.ndarray:
     """The paper's ``f_e`` (6m,), EE frames → DESIGN's ``ee_wrenches`` (m, 6), world; ``[n; f]``
     by each EE on the payload, about the EE origin, N·m and N."""
-    return (cm.R_e @ np.asarray(f_e, float)).reshape(cm.m, 6)
+    return (cm.R_e @ argument("f_e", f_e, (6 * cm.m,))).reshape(cm.m, 6)
 
 
 def composite_matrices(system, state, xi=None, xi_dot=None) -> CompositeMatrices:
     """Build the composite matrices of the paper at ``state``.
 
     system : coopdyn.System. state : coopdyn.State.
-    xi, xi_dot : (n, 6), optional. The paper's ξ and its rate: joint motion not described by
-        ``Φ q̇`` (slip 8), ``[ω; v]`` of link k relative to its parent in link k coordinates;
-        rad/s, m/s (and per second for ``xi_dot``). Zero by default.
+    xi, xi_dot : (n, 6) or stacked (6n,), optional. The paper's ξ and its rate: joint
+        motion not described by ``Φ q̇`` (slip 8), ``[ω; v]`` of link k relative to its
+        parent in link k's (paper) frame; rad/s, m/s (and per second for ``xi_dot``). Zero
+        by default.
     """
     model = system.model
     bodies, arms, s = model.bodies, model.arms, model.system[0]
     N, m = model.n_joints, model.n_arms
     fixed = bool(s["fixed_base"])
     parent = bodies["parent"]
+    if state.q.shape != (N,):
+        raise ValueError(f"state.q has {state.q.shape[0]} entries but {system.name!r} has {N} "
+                         "joints")
     q = np.ascontiguousarray(state.q, dtype=float)
     qd = np.array(state.qd, dtype=float)
     V_b = np.zeros(6) if fixed else np.array(state.base_twist, dtype=float)
-    xi = np.zeros(6 * N) if xi is None else np.asarray(xi, float).reshape(6 * N)
-    xi_dot = np.zeros(6 * N) if xi_dot is None else np.asarray(xi_dot, float).reshape(6 * N)
+    xi, xi_dot = (_stacked(name, v, N) for name, v in (("xi", xi), ("xi_dot", xi_dot)))
     g = np.array(s["gravity"], dtype=float)
     Rb = np.ascontiguousarray(state.base_rotation)
     pb = np.ascontiguousarray(state.base_position, dtype=float)

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coopdyn.paper.composite import CompositeMatrices, ee_wrenches_from_paper
+from coopdyn.paper.composite import CompositeMatrices, argument, ee_wrenches_from_paper
 from coopdyn.paper.reduced import base_acceleration, base_inertia, reduced_dynamics
 
 DEFAULT_RCOND = 1e-10
@@ -97,7 +97,9 @@ def forward_dynamics(cm: CompositeMatrices, tau, base_wrench=None, *,
         wrenches are then the minimum-norm (world ``[n; f]`` Euclidean) solution, and the
         accelerations are unique all the same.
     """
-    tau = np.asarray(tau, float)
+    tau = argument("tau", tau, (cm.N,))
+    if not 0.0 <= rcond < 1.0:
+        raise ValueError(f"rcond must be in [0, 1), got {rcond!r}")
     red = reduced_dynamics(cm, base_wrench)
     M, C, J, Jw = red.M, red.C, red.J, red.J_world
     qdd_open = np.linalg.solve(M, tau - C)                            # Eq. 22, f_e = 0

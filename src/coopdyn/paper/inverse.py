@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coopdyn.paper.composite import CompositeMatrices, ee_wrenches_to_paper
+from coopdyn.paper.composite import CompositeMatrices, argument, ee_wrenches_to_paper
 from coopdyn.paper.reduced import base_acceleration, reduced_dynamics
 
 
@@ -52,7 +52,7 @@ def inverse_dynamics(cm: CompositeMatrices, qdd, ee_wrenches=None,
     rad/s² and m/s²; None means free-floating.
     Ignored for a fixed base.
     """
-    qdd = np.asarray(qdd, float)
+    qdd = argument("qdd", qdd, (cm.N,))
     f_e = np.zeros(6 * cm.m) if ee_wrenches is None else ee_wrenches_to_paper(cm, ee_wrenches)
     if cm.fixed_base:
         Vb_dot = np.zeros(6)
@@ -61,7 +61,7 @@ def inverse_dynamics(cm: CompositeMatrices, qdd, ee_wrenches=None,
         Vb_dot = base_acceleration(cm, qdd, f_e, np.zeros(6))       # Eq. 12, f_b = 0
         f_b = np.zeros(6)
     else:                                                           # free-flying
-        Vb_dot = np.asarray(base_acc, float)
+        Vb_dot = argument("base_acc", base_acc, (6,))
         f_b = None
     Vdot = cm.X_b @ Vb_dot + cm.Xdot_b @ cm.V_b + cm.X @ cm.Phi @ qdd + cm.zeta   # Eq. 8
     link_side = cm.D @ f_e + cm.M_q @ Vdot + cm.b

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coopdyn.paper.composite import CompositeMatrices
+from coopdyn.paper.composite import CompositeMatrices, argument
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,9 +66,17 @@ def _lemma(cm: CompositeMatrices, f_b):
 
 
 def _base_wrench(cm: CompositeMatrices, base_wrench) -> np.ndarray:
-    if base_wrench is None or cm.fixed_base:
+    """``f_b`` (6,): zero when None or for a fixed base (which checks it all the same)."""
+    if base_wrench is None:
         return np.zeros(6)
-    return np.asarray(base_wrench, float)
+    f_b = argument("base_wrench", base_wrench, (6,))
+    return np.zeros(6) if cm.fixed_base else f_b
+
+
+def _inputs(cm: CompositeMatrices, qdd, f_e) -> tuple[np.ndarray, np.ndarray]:
+    """``(q̈ (n,), D f_e (6N,))`` checked; ``f_e`` (6m,) or None (zero)."""
+    Df = np.zeros(6 * cm.N) if f_e is None else cm.D @ argument("f_e", f_e, (6 * cm.m,))
+    return argument("qdd", qdd, (cm.N,)), Df
 
 
 def reduced_dynamics(cm: CompositeMatrices, base_wrench=None) -> ReducedDynamics:
@@ -93,7 +101,7 @@ def link_forces(cm: CompositeMatrices, qdd, f_e=None, base_wrench=None) -> np.nd
     N·m and N (None = 0).
     """
     f_b = _base_wrench(cm, base_wrench)
-    Df = np.zeros(6 * cm.N) if f_e is None else cm.D @ f_e
+    qdd, Df = _inputs(cm, qdd, f_e)
     _, K, KMq_inv, KXbMb_inv_fb = _lemma(cm, f_b)
     alpha = cm.X @ cm.Phi @ qdd + cm.Xdot_b @ cm.V_b + cm.zeta
     return cm.X.T @ (KMq_inv @ (Df + cm.b) + K @ alpha + KXbMb_inv_fb)   # Eq. 14
@@ -106,10 +114,10 @@ def base_acceleration(cm: CompositeMatrices, qdd, f_e=None, base_wrench=None) ->
     Eq. 8's ``V̇ = X_b V̇_b + X Φ q̈ + Ẋ_b V_b + ζ``. qdd (n,) rad/s² or m/s²; f_e (6m,) EE
     frames, N·m and N (None = 0); base_wrench (6,) ``f_b``, base frame, N·m and N (None = 0).
     """
+    f_b = _base_wrench(cm, base_wrench)
+    qdd, Df = _inputs(cm, qdd, f_e)
     if cm.fixed_base:
         return np.zeros(6)
-    f_b = np.zeros(6) if base_wrench is None else np.asarray(base_wrench, float)
-    Df = np.zeros(6 * cm.N) if f_e is None else cm.D @ f_e
     alpha = cm.X @ cm.Phi @ qdd + cm.Xdot_b @ cm.V_b + cm.zeta
     rhs = f_b - cm.b_b - cm.X_b.T @ (Df + cm.b + cm.M_q @ alpha)
     return np.linalg.solve(base_inertia(cm), rhs)        # Eq. 12
@@ -124,11 +132,11 @@ def link_accelerations(cm: CompositeMatrices, qdd, f_e=None, base_wrench=None) -
     + X_b M_b⁻¹ (f_b − b_b) + ζ}``. Literal and slow (it inverts ``M_b``); a fixed base gives
     ``V̇ = X Φ q̈ + ζ``.
     """
-    Df = np.zeros(6 * cm.N) if f_e is None else cm.D @ f_e
+    f_b = _base_wrench(cm, base_wrench)
+    qdd, Df = _inputs(cm, qdd, f_e)
     braces = cm.X @ cm.Phi @ qdd + cm.Xdot_b @ cm.V_b + cm.zeta
     if cm.fixed_base:
         return braces
-    f_b = np.zeros(6) if base_wrench is None else np.asarray(base_wrench, float)
     Mb_inv = np.linalg.inv(cm.M_b)
     braces = braces - cm.X_b @ Mb_inv @ cm.X_b.T @ (Df + cm.b) + cm.X_b @ Mb_inv @ (f_b - cm.b_b)
     return np.linalg.solve(np.eye(6 * cm.N) + cm.X_b @ Mb_inv @ cm.X_b.T @ cm.M_q, braces)
