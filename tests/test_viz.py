@@ -6,6 +6,7 @@ checked for what a broken renderer gets wrong: a valid file, a sensible size, re
 """
 
 import dataclasses
+import os
 import subprocess
 import sys
 
@@ -159,7 +160,8 @@ def test_empty_trajectory_is_rejected_clearly(run, tmp_path):
 
 
 @pytest.mark.parametrize("option", [dict(fps=0), dict(fps=-5), dict(fps=float("nan")),
-                                    dict(fps=1000), dict(max_frames=0), dict(max_frames=2.5),
+                                    dict(fps=1000), dict(fps=True), dict(max_frames=0),
+                                    dict(max_frames=2.5), dict(max_frames=True),
                                     dict(dpi=0), dict(dpi=-100), dict(view=(30.0,)),
                                     dict(view=(30.0, float("inf")))])
 def test_animation_options_are_checked_before_rendering(run, tmp_path, monkeypatch, option):
@@ -176,6 +178,42 @@ def test_animation_options_are_checked_before_rendering(run, tmp_path, monkeypat
         with pytest.raises(ValueError, match=name):
             render_frame(system, traj, 0, tmp_path / "frame.png", **option)
     assert not list(tmp_path.iterdir())
+
+
+def test_arguments_that_are_not_a_system_and_a_trajectory_are_named(run, tmp_path):
+    system, traj = run
+    with pytest.raises(TypeError, match="system must be a coopdyn.System, got Trajectory"):
+        save_plots(traj, system, tmp_path)
+    with pytest.raises(TypeError, match="trajectory must be a coopdyn.Trajectory, got dict"):
+        animate(system, {"t": [0.0]}, tmp_path / "run.gif")
+    with pytest.raises(TypeError, match="index must be a whole number"):
+        render_frame(system, traj, 2.0, tmp_path / "frame.png")
+
+
+def test_a_gif_is_timed_as_a_gif_can_show(run, tmp_path):
+    """Whole hundredths of a second, at least two (before: 60 fps was written as 10 ms,
+    which plays at 100 fps, or at 10 fps in browsers that slow short delays)."""
+    system, traj = run
+    for fps, delay in ((60, 20), (30, 30), (20, 50), (7, 140)):
+        gif = animate(system, traj, tmp_path / f"run{fps}.gif", fps=fps, max_frames=2, dpi=20)
+        with Image.open(gif) as image:
+            assert image.info["duration"] == delay == animation.gif_delay(fps), fps
+
+
+def test_the_users_matplotlib_style_and_backend_are_left_alone(run, tmp_path):
+    """Before: a dark style made every label white on white, and importing coopdyn.viz set
+    the Agg backend over the user's (MPLBACKEND, Jupyter's inline one)."""
+    import matplotlib.style
+    system, traj = run
+    plain = save_plots(system, traj, tmp_path / "plain")
+    with matplotlib.style.context("dark_background"):
+        dark = save_plots(system, traj, tmp_path / "dark")
+    for a, b in zip(sorted(plain), sorted(dark)):
+        assert np.array_equal(np.asarray(Image.open(a)), np.asarray(Image.open(b))), a.name
+    code = "import coopdyn.viz, matplotlib; print(matplotlib.get_backend())"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, "MPLBACKEND": "svg"}).stdout.strip()
+    assert out == "svg"
 
 
 def test_viz_never_imports_pyplot():

@@ -1,22 +1,18 @@
 """Shared look and helpers of the viz layer: style, colours, figures, decimation, faults.
 
-Everything renders off-screen with the Agg backend: figures are plain
+Everything renders off-screen on Agg canvases: figures are plain
 :class:`matplotlib.figure.Figure` objects (no pyplot state, nothing to close), so the viz
-layer never needs a display and never touches a user's pyplot figures.
+layer never needs a display, never sets the backend and never touches a user's pyplot
+figures; its look starts from matplotlib's defaults, whatever style the user set.
 """
 
 from __future__ import annotations
 
 import re
-import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-import matplotlib
-
-if "matplotlib.pyplot" not in sys.modules:  # never switch the backend under a running pyplot
-    matplotlib.use("Agg")
-
+import matplotlib.style
 import numpy as np
 from cycler import cycler
 from matplotlib.backends.backend_agg import RendererAgg
@@ -24,6 +20,8 @@ from matplotlib.figure import Figure
 from matplotlib.font_manager import FontProperties
 
 from coopdyn.io import atomic_write
+from coopdyn.model.system import System
+from coopdyn.simulation.trajectory import Trajectory
 
 # -- colours: one scheme everywhere ---------------------------------------------------------
 XYZ_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")      # x, y, z components: red, green, blue
@@ -82,8 +80,9 @@ TIME_LABEL = "time t (s)"
 
 @contextmanager
 def style():
-    """The viz rc settings, for both building and saving a figure."""
-    with matplotlib.rc_context(STYLE):
+    """The viz rc settings on matplotlib's defaults (not on the user's style: a dark one made
+    every label invisible), for both building and saving a figure."""
+    with matplotlib.style.context(["default", STYLE]):
         yield
 
 
@@ -176,7 +175,12 @@ def not_applicable(system, trajectory, title: str, text: str) -> Figure:
 
 # -- the run --------------------------------------------------------------------------------
 def check_trajectory(system, trajectory) -> None:
-    """Raise ValueError unless ``trajectory`` has rows and fits ``system``'s sizes."""
+    """TypeError for arguments that are not a :class:`~coopdyn.System` and a
+    :class:`~coopdyn.Trajectory`; ValueError unless ``trajectory`` has rows and fits
+    ``system``'s sizes."""
+    for name, value, kind in (("system", system, System), ("trajectory", trajectory, Trajectory)):
+        if not isinstance(value, kind):
+            raise TypeError(f"{name} must be a coopdyn.{kind.__name__}, got {type(value).__name__}")
     if len(trajectory) == 0:
         raise ValueError("the trajectory has no rows")
     n, m = system.n_joints, system.n_arms

@@ -45,7 +45,8 @@ TRACE_POINTS = 600              # samples of the payload path drawn
 LIMIT_POINTS = 40               # sampled states that fix the axis limits over the run
 ZOOM = 1.08                     # 3-D box zoom inside the axes
 FOCAL_LENGTH = 0.4              # perspective strength (1 = mplot3d's default, 90° view)
-MAX_FPS = 100                   # a GIF times its frames in whole 10 ms steps
+MAX_FPS = 100                   # asked for; a GIF shows at most GIF_MAX_FPS (gif_delay)
+GIF_MAX_FPS = 50
 STATUS_LINES = 3                # a longer fault message is cut (the summary has it all)
 ON_FACE = 0.1                   # within this fraction of a box's side, a point is on its face
 PAYLOAD_ALPHA = 0.82            # the COM path and far grasp show through the payload
@@ -307,8 +308,9 @@ def _check_options(dpi, view) -> None:
 
 
 def _check_number(name: str, value, high: float = np.inf, kind=Real) -> None:
-    """Raise ValueError unless ``value`` is a finite ``kind`` with 0 < value ≤ ``high``."""
-    if not (isinstance(value, kind) and np.isfinite(value) and 0 < value <= high):
+    """Raise ValueError unless ``value`` is a finite ``kind`` with 0 < value ≤ ``high`` (not a bool)."""
+    if not (isinstance(value, kind) and not isinstance(value, (bool, np.bool_))
+            and np.isfinite(value) and 0 < value <= high):
         bound = f"in (0, {high:g}]" if np.isfinite(high) else "> 0"
         raise ValueError(f"{name} must be a {'whole ' * (kind is Integral)}number {bound}, "
                          f"got {value!r}")
@@ -332,7 +334,14 @@ class _GifWriter(PillowWriter):
         frames = [_indexed(f, palette) for f in self._frames]
         with atomic_write(self.outfile, "wb") as f:
             frames[0].save(f, format="GIF", save_all=True, append_images=frames[1:],
-                           duration=int(round(1000 / self.fps)), loop=0)
+                           duration=gif_delay(self.fps), loop=0)
+
+
+def gif_delay(fps: float) -> int:
+    """The frame delay (ms) a GIF can show nearest ``1/fps``: whole hundredths of a second,
+    at least two (browsers slow shorter delays to 100 ms). So a GIF runs at ``100/k`` fps:
+    50, 33.3, 25, 20, … (before, 60 fps was written as 10 ms and played at 100 fps)."""
+    return 10 * max(round(100 / fps), 100 // GIF_MAX_FPS)
 
 
 def _palette(frames) -> Image.Image:
@@ -365,7 +374,8 @@ def animate(system, trajectory, path: str | Path, *, fps: int = 20, max_frames: 
     """Write an animated GIF of the run to ``path``, atomically; returns the path.
 
     At most ``max_frames`` frames, evenly spaced in time over the rows with a finite state;
-    ``fps`` frames per second; ``FIGSIZE × dpi`` pixels (800 × 600 by default);
+    ``fps`` frames per second, as near as a GIF can (:func:`gif_delay`: 50, 33.3, 25, 20, …);
+    ``FIGSIZE × dpi`` pixels (800 × 600 by default);
     ``view`` = (elevation, azimuth) in deg. ValueError for an empty trajectory or a bad option.
     """
     check_trajectory(system, trajectory)
@@ -375,8 +385,7 @@ def animate(system, trajectory, path: str | Path, *, fps: int = 20, max_frames: 
     path = Path(path)
     rows = sample_rows(trajectory.t, finite_rows(trajectory), int(max_frames))
     scene = _scene(system, trajectory, rows, view=view, dpi=dpi)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    writer = _GifWriter(scene, fps=fps)
+    writer = _GifWriter(scene, fps=fps)     # atomic_write makes the folder, as for the PNGs
     with style():
         writer.setup(scene.fig, path, dpi=dpi)
         for i in range(len(rows)):
@@ -396,6 +405,8 @@ def render_frame(system, trajectory, index: int, path: str | Path, *, dpi: int =
     check_trajectory(system, trajectory)
     _check_options(dpi, view)
     T = len(trajectory)
+    if isinstance(index, (bool, np.bool_)) or not isinstance(index, Integral):
+        raise TypeError(f"index must be a whole number (a row), got {index!r}")
     if not -T <= index < T:
         raise IndexError(f"row {index} out of range for a trajectory of {T} rows")
     valid = np.flatnonzero(finite_rows(trajectory)[: index % T + 1])
