@@ -37,6 +37,7 @@ def _findings():
     for job in jobs.JOBS:
         job()
     found = set()
+    linted = 0
     for info in pkgutil.walk_packages(coopdyn.__path__, "coopdyn."):
         if info.name.endswith("__main__"):
             continue
@@ -45,6 +46,7 @@ def _findings():
                 continue
             for cres in obj.overloads.values():
                 ann = cres.type_annotation
+                linted += bool(getattr(ann, "blocks", None))
                 found.update(_chosen_arrays(ann, compute_cfg_from_blocks, ir, types))
                 for block in getattr(ann, "blocks", {}).values():
                     for stmt in block.body:
@@ -56,6 +58,8 @@ def _findings():
                         if (isinstance(value, ir.Expr) and value.op in ("binop", "inplace_binop")
                                 and value.fn in (operator.matmul, operator.imatmul)):
                             found.add(f"{where} @ (BLAS)")
+    if not linted:
+        found.add("no kernel had typed IR to lint (loaded from a cache?)")
     return sorted(found)
 
 
@@ -88,10 +92,16 @@ def _allowed(file, line):
     return any("kernel_lint: carried" in linecache.getline(file, k) for k in (line - 1, line))
 
 
+_CHILD = "COOPDYN_KERNEL_LINT_CHILD"
+"""Set in the child process that lints. Typed IR exists only for fresh compiles, so the lint
+always runs with a new, empty ``NUMBA_CACHE_DIR``, even where the user has set one (a warm
+cache gave "no findings" without looking at a single kernel)."""
+
+
 def main() -> int:
-    if "NUMBA_CACHE_DIR" not in os.environ:          # typed IR exists only for fresh compiles
+    if os.environ.get(_CHILD) != "1":
         with tempfile.TemporaryDirectory() as cache:
-            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache, **{_CHILD: "1"})
             return subprocess.run([sys.executable, __file__], env=env).returncode
     found = _findings()
     print("\n".join(found) if found else "no findings")

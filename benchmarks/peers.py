@@ -170,8 +170,8 @@ class MujocoPeer:
 
 # -- kinematics equivalents ------------------------------------------------------------------
 def kinematics_peers(peer: PinocchioConstrained) -> dict:
-    """Nearest Pinocchio equivalents of coopdyn's kinematics functions (full model, payload
-    as a free body), keyed by the coopdyn function name."""
+    """Nearest Pinocchio equivalents of coopdyn's kinematics functions on ``peer``'s model
+    (the payload fixed to arm 0, as coopdyn books it), keyed by the coopdyn function name."""
     model, data, ref = peer.ref.model, peer.ref.data, peer.ref
     q, v = peer.q, peer.v
     LWA = pin.LOCAL_WORLD_ALIGNED

@@ -7,13 +7,16 @@
 
 The system is the shipped dual-arm servicer (``coopdyn.examples.load()``: two 7-DoF arms on
 a free-floating 500 kg base, a 50 kg payload held by two 6-D grasps), at its closed home
-configuration with random closure-consistent rates and random joint torques.
+configuration with random closure-consistent rates and random joint torques; the
+simulations coast from that state at zero torque, without a controller.
 
 Timing: ``timeit`` with the garbage collector left *enabled* (nothing is disabled), a
 warm-up first, then ``repeat`` rounds of ``number`` calls each (``number`` chosen so a
 round lasts at least ``min_time``); the tables give the best round and the median round,
-per call. Ratios are coopdyn time / peer time, both best-of. Before timing, each pair is
-checked to compute the same thing (the "agreement" table); no time is asserted anywhere.
+per call. Ratios are coopdyn time / peer time, both best-of. Before timing, each dynamics
+pair (forward and inverse dynamics, simulate, the batch, rnea and aba) is checked to
+compute the same thing (the "agreement" table); the kinematics rows time the nearest
+Pinocchio equivalents, which the test suite checks against coopdyn. No time is asserted.
 """
 
 from __future__ import annotations
@@ -53,6 +56,7 @@ from benchmarks.systems import arm_sweep, closed_state, joint_sweep  # noqa: E40
 TITLE = "# coopdyn benchmarks: coopdyn vs Pinocchio and MuJoCo"
 FUSED = "payload fixed to arm 0, 1 constraint per other arm"
 FREE = "payload as a free body, 1 constraint per arm"
+SIM_ROW = "simulate 1 s, 1 ms, RK4 (zero torque, no controller)"
 TARGET_HEADER = "| benchmark | coopdyn | peer | peer time | ratio | target | met |"
 
 
@@ -335,16 +339,23 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
                  f"{MUJOCO_DEFAULT_WELD['solref']}, solimp {MUJOCO_DEFAULT_WELD['solimp']}) "
                  f"would let the grasps slip by ≤ {mj_soft[0]:.1e} m, {mj_soft[1]:.1e} rad "
                  "over the same run")
+    pushed = [MujocoPeer.build(system, state, tau, weld=w).closure_error_run(1.0)
+              for w in (STIFF_WELD, MUJOCO_DEFAULT_WELD)]
+    notes.append(f"the timed runs coast at zero torque, the gentlest case for soft welds: "
+                 f"under the random joint torques of the single calls, held for the 1 s, "
+                 f"MuJoCo's grasps slip by ≤ {pushed[0][0]:.1e} m, {pushed[0][1]:.1e} rad "
+                 f"(the welds timed) and ≤ {pushed[1][0]:.1e} m, {pushed[1][1]:.1e} rad "
+                 "(its default welds)")
     r = ratio(t_sim, t_mj)
-    rows.append(["simulate 1 s, 1 ms, RK4", fmt_time(t_sim),
+    rows.append([SIM_ROW, fmt_time(t_sim),
                  f"MuJoCo mj_step(nstep={steps}), RK4, 2 welds", fmt_time(t_mj), fmt_ratio(r),
                  "≤ 1.0", met(r, 1.0)])
     r = ratio(t_sim, t_mj_fused)
-    rows.append(["simulate 1 s, 1 ms, RK4", fmt_time(t_sim),
+    rows.append([SIM_ROW, fmt_time(t_sim),
                  f"MuJoCo mj_step(nstep={steps}), RK4, payload fixed to arm 0, 1 weld",
                  fmt_time(t_mj_fused), fmt_ratio(r), "≤ 1.0", met(r, 1.0)])
     r = ratio(t_sim, t_rk4)
-    rows.append(["simulate 1 s, 1 ms, RK4", fmt_time(t_sim),
+    rows.append([SIM_ROW, fmt_time(t_sim),
                  "Python RK4 loop over Pinocchio constraintDynamics", fmt_time(t_rk4),
                  fmt_ratio(r), "≤ 0.3", met(r, 0.3)])
 
@@ -371,9 +382,21 @@ def section_targets(system, state, tau, s: Settings, notes: list, agreement: lis
                       {"batch": s.batch_n, "loop": s.batch_n})
     t_batch, t_loop = g["batch"], g["loop"]
     r = ratio(t_batch, t_loop)
-    rows.append([f"forward_dynamics_batch, per state (N = {s.batch_n})", fmt_time(t_batch),
-                 "Python loop over Pinocchio constraintDynamics", fmt_time(t_loop), fmt_ratio(r),
-                 "≤ 0.5", met(r, 0.5)])
+    threads = numba.get_num_threads()
+    rows.append([f"forward_dynamics_batch, per state (N = {s.batch_n}, {threads} Numba "
+                 "threads: both cores, as the target asks)", fmt_time(t_batch),
+                 "Python loop over Pinocchio constraintDynamics (one thread)", fmt_time(t_loop),
+                 fmt_ratio(r), "≤ 0.5", met(r, 0.5)])
+    numba.set_num_threads(1)
+    try:
+        t_one = measure_group({"batch": lambda: cd.forward_dynamics_batch(*args)}, s,
+                              {"batch": s.batch_n})["batch"]
+    finally:
+        numba.set_num_threads(threads)
+    r = ratio(t_one, t_loop)
+    rows.append([f"forward_dynamics_batch on one Numba thread, per state (N = {s.batch_n})",
+                 fmt_time(t_one), "Python loop over Pinocchio constraintDynamics (one thread)",
+                 fmt_time(t_loop), fmt_ratio(r), "none (information)", "—"])
 
     # peers only
     peer_rows = [
@@ -526,15 +549,19 @@ def _startup_once(cache_dir: str | None) -> dict:
 
 
 def _startup_median(cache_dir: str | None, runs: int) -> dict:
-    """:func:`_startup_once` ``runs`` times: each entry the median over the runs (the first
-    error, if any run fails)."""
+    """:func:`_startup_once` ``runs`` times: the run whose total (import, load and first
+    call) is the median of the totals (the first error, if any run fails). Not the sum of
+    each part's median, which skewed noise makes smaller than any run's total."""
     results = [_startup_once(cache_dir) for _ in range(runs)]
     failed = next((r for r in results if "error" in r), None)
     if failed is not None:
         return failed
-    median = {k: statistics.median(r[k] for r in results) for k in results[0]}
-    median["runs"] = runs
-    return median
+    results.sort(key=_startup_total)
+    return dict(results[(runs - 1) // 2], runs=runs)
+
+
+def _startup_total(r: dict) -> float:
+    return r["import"] + r["load_close"] + r["first_call"]
 
 
 def _compile_once(cache_dir: str) -> str:
@@ -559,7 +586,7 @@ def section_startup(s: Settings):
             rows.append([label, f"error: {r['error']}", "", "", "", f"{r['wall']:.2f} s",
                          target, "n/a"])
             return
-        t = r["import"] + r["load_close"] + r["first_call"]
+        t = _startup_total(r)
         total, first = f"{t:.2f} s{runs}", f"{r['first_call']:.2f} s"
         verdict = "—"                                   # a row for information
         if target.startswith("≤"):
