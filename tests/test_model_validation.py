@@ -285,3 +285,19 @@ def test_state_checks():
     with pytest.raises(ValueError, match="3 joints"):
         cd.forward_kinematics(s, cd.State(base_position=np.zeros(3), base_quaternion=[0, 0, 0, 1],
                                           base_twist=np.zeros(6), q=np.zeros(4), qd=np.zeros(4)))
+
+
+def test_model_objects_among_plain_data_leave_its_checks_strict():
+    """Before: one description object (a DH) in a dict made every other value lax, so a
+    mass of true became 1 kg and "500" 500 kg (found by a helper)."""
+    from coopdyn.model.description import DH, Inertia, Pose
+    link = {"joint": "revolute", "dh": DH(a=0.3), "mass": True, "inertia": Inertia(1.0, 1.0, 1.0)}
+    doc = {"base": {"mass": "500", "inertia": {"ixx": 1, "iyy": 1, "izz": 1}},
+           "arms": [{"name": "a", "mount": Pose(xyz=(1.0, 0.0, 0.0)), "links": [link]}]}
+    with pytest.raises(cd.ModelError, match=r"^base.mass: must be a number \(got the string '500'\)"
+                                         r" \(and 1 more problem: arms\[0\].links\[0\].mass"):
+        cd.System.from_dict(doc)
+    doc["base"]["mass"], link["mass"] = 500, 2.0
+    system = cd.System.from_dict(doc)
+    assert repr(system) == "System('system': base 500 kg, 1 arm, 1 joint)"
+    assert system.description.arms[0].links[0].dh == DH(a=0.3)

@@ -127,8 +127,8 @@ _PLAIN = (str, int, float, bool, type(None), np.generic, np.ndarray, *_REAL)  # 
 def _scan(data) -> bool:
     """Check ``data`` before validation: ModelError naming the field for nesting deeper than
     :data:`MAX_DEPTH`, more than :data:`MAX_VALUES` values, or a value that is no number,
-    text, list or mapping. Returns True when it holds model objects (dataclass instances)."""
-    stack, count, objects = [(data, "", 0)], 0, False
+    text, list, mapping or model object (a dataclass instance: a :class:`Description`'s part)."""
+    stack, count = [(data, "", 0)], 0
     while stack:
         value, path, depth = stack.pop()
         count += 1
@@ -144,7 +144,6 @@ def _scan(data) -> bool:
         elif isinstance(value, _PLAIN):
             continue
         elif dataclasses.is_dataclass(value) and not isinstance(value, type):
-            objects = True
             continue
         else:
             raise ModelError(f"must be a number, text, list or mapping (got a "
@@ -152,7 +151,6 @@ def _scan(data) -> bool:
         for key, item in items:
             stack.append((item, join_path(path, f"[{key}]" if isinstance(key, int) else str(key)),
                           depth + 1))
-    return objects
 
 
 def _one_line(err: Exception) -> str:
@@ -194,8 +192,10 @@ def resolve_paths(data: dict[str, Any], base_dir: Path, *, source: str | None = 
 
 # -- validating ----------------------------------------------------------------------------
 def _json_value(value):
-    """numpy arrays and scalars, and other real numbers (``Decimal``), as plain lists and
-    numbers (``json.dumps`` default)."""
+    """numpy arrays and scalars, other real numbers (``Decimal``) and model objects, as plain
+    lists, numbers and mappings (``json.dumps`` default)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: getattr(value, f.name) for f in dataclasses.fields(value)}
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
@@ -207,10 +207,10 @@ def _json_value(value):
 
 def validate_strictly(adapter: TypeAdapter, data: Any):
     """``adapter`` applied with pydantic's strict JSON rules (an int is a float, a bool is
-    no number, a list is a tuple), after :func:`_scan`. Data holding model objects (a
-    :class:`Description`'s parts) gets the lax rules, which take them as they are."""
-    if _scan(data):
-        return adapter.validate_python(data)
+    no number, a list is a tuple), after :func:`_scan`. Model objects among the data (a
+    :class:`Description`'s parts) are read as the mappings of their fields, so the plain
+    data beside them is held to the same rules (before, one object made them all lax)."""
+    _scan(data)
     return adapter.validate_json(json.dumps(data, default=_json_value), strict=True)
 
 

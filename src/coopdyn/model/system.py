@@ -117,8 +117,9 @@ class System:
     def __repr__(self) -> str:
         base = "fixed" if self.fixed_base else f"{self.description.base.mass:g} kg"
         payload = f", payload {self.description.payload.mass:g} kg" if self.has_payload else ""
-        return (f"System({self.name!r}: base {base}, {self.n_arms} arms, "
-                f"{self.n_joints} joints{payload})")
+        arms = f"{self.n_arms} arm" + "s" * (self.n_arms != 1)
+        joints = f"{self.n_joints} joint" + "s" * (self.n_joints != 1)
+        return f"System({self.name!r}: base {base}, {arms}, {joints}{payload})"
 
 
 def _plain(value):
