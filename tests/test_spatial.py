@@ -1,6 +1,7 @@
 """Spatial-algebra identities, property-based (hypothesis)."""
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 from scipy.linalg import expm
@@ -201,6 +202,22 @@ def test_rpy_keeps_its_digits_up_to_the_gimbal_lock():
             assert np.linalg.norm(sp.so3_log(back.T @ R)) <= 1e-15, distance
 
 
+def test_rpy_of_a_rounded_matrix_near_the_gimbal_lock():
+    """A matrix that carries rounding (a product of rotations) within 1e-13 rad of the lock:
+    roll and yaw each lose digits there, but together give the matrix back (before: roll
+    from R₂₁, R₂₂ alone, off by up to 2e-2; found by a helper)."""
+    rng = np.random.default_rng(6)
+    for distance in (1e-13, 3e-14, 1.5e-14, 1e-12, 1e-9):
+        for _ in range(50):
+            r, y = rng.uniform(-3.0, 3.0, 2)
+            sign = rng.choice([-1.0, 1.0])
+            R0 = sp.rpy_to_rotation(np.array([r, sign * (np.pi / 2 - distance), y]))
+            A = sp.so3_exp(rng.normal(size=3))
+            R = A @ (A.T @ R0)                      # R0 with rounding
+            back = sp.rpy_to_rotation(sp.rotation_to_rpy(R))
+            assert np.abs(back - R).max() <= 4e-15, distance
+
+
 def test_se3_exp_translation_near_small_angles():
     """``(1 − cos θ)/θ²`` as ``½ (sin(θ/2)/(θ/2))²``: no cancellation above the series range."""
     import pinocchio as pin
@@ -212,3 +229,21 @@ def test_se3_exp_translation_near_small_angles():
         T = sp.se3_exp(np.concatenate([w, v]))
         ref = pin.exp6(pin.Motion(v, w)).homogeneous
         assert np.abs(T[:3, 3] - ref[:3, 3]).max() <= 1e-14 * np.linalg.norm(v), theta
+
+
+def test_the_python_faces_check_every_arguments_shape():
+    """The kernels do not check shapes, and a short array was read past its end (found by a
+    helper: homogeneous(R, [1, 2]) put 1.6e-322 in the pose)."""
+    bad = [(sp.homogeneous, (np.eye(3), [1.0, 2.0]), r"homogeneous: p must have shape \(3,\)"),
+           (sp.so3_log, (np.eye(2),), r"so3_log: R must have shape \(3, 3\), got \(2, 2\)"),
+           (sp.quat_to_rotation, ([0.0, 0.0, 1.0],), r"quat must have shape \(4,\)"),
+           (sp.motion_transform, (np.eye(3), [0, 0, 0], [1, 2, 3]), r"m must have shape \(6,\)"),
+           (sp.spatial_inertia, ([2.0], [0, 0, 0], np.eye(3)), r"mass must have shape \(\)")]
+    for function, args, message in bad:
+        with pytest.raises(ValueError, match=message):
+            function(*args)
+    with pytest.raises(TypeError, match=r"homogeneous\(\) takes 2 arguments, got 1"):
+        sp.homogeneous(np.eye(3))
+    for name in sp.__all__:                 # every face knows its kernel's arity
+        face = getattr(sp, name)
+        assert len(sp._SHAPES[name]) == face.kernel.py_func.__code__.co_argcount, name

@@ -2,14 +2,14 @@
 
 Every link's quantities are in its own link frame, as the paper's ``ⁱV_j``: motion
 ``[ω; v_o]`` (v_o the velocity of the link-frame origin), force ``[n; f]`` about the
-link-frame origin. The link frames are the paper's, whose z axis is the joint axis (the
-compiled model's body frames): for a DH arm, its DH frames, the link frames of the public
-API (:func:`coopdyn.link_velocities`, ``prescribed_motion``); for a URDF arm whose joint
-axis is not its link's z axis, the URDF link frame turned by ``model.bodies["link_R"]``
-(a vector ``v`` here is ``link_R @ v`` in the URDF link frame). ``N`` is the number of links of all arms (= joints ``n``), ``m`` the
-number of arms; block ``i`` of a stacked vector is link ``i`` in the compiled model's
-order (arm by arm, base to tip). Everything is plain NumPy, one equation per line,
-readable and slow (dense, O(N³)): a reference, not a kernel.
+link-frame origin. The link frames are the paper's, whose z axis is the joint axis (the compiled
+model's body frames): for a DH arm, its DH frames, the link frames of the public API
+(:func:`coopdyn.link_velocities`, ``prescribed_motion``); for a URDF arm whose joint axis is
+not its link's z axis, the URDF link frame turned by ``model.bodies["link_R"]`` (a vector
+``v`` here is ``link_R @ v`` in the URDF link frame). ``N`` is the number of links of all
+arms (= joints ``n``), ``m`` the number of arms; block ``i`` of a stacked vector is link
+``i`` in the compiled model's order (arm by arm, base to tip). Everything is plain NumPy,
+one equation per line, readable and slow (dense, O(N³)): a reference, not a kernel.
 
 Corrections to the printed paper (DESIGN.md, "slips"): the spatial inertia is
 ``[[Ī_o, m c̃], [m c̃ᵀ, m 1]]`` (slip 1); the transform in Eq. 1's sums is ``ⁱₖX``,

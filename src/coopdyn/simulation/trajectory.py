@@ -118,7 +118,8 @@ class Trajectory:
                 shape = ", ".join(map(str, ("T",) + row))
                 raise ValueError(f"Trajectory.{name} must have shape ({shape}), got {a.shape}")
             if a.shape[0] != self.t.shape[0]:
-                raise ValueError(f"Trajectory.{name} has {a.shape[0]} rows, t has {self.t.shape[0]}")
+                raise ValueError(f"Trajectory.{name} has {a.shape[0]} rows, t has "
+                                 f"{self.t.shape[0]}")
         if not (np.all(np.isfinite(self.t)) and np.all(np.diff(self.t) > 0)):
             raise ValueError("Trajectory.t must be finite and increasing")
 

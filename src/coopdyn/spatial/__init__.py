@@ -71,9 +71,34 @@ def _argument(value):
     return value
 
 
-def _python_face(kernel):
+V3, V4, V6, M3, M4, SCALAR = (3,), (4,), (6,), (3, 3), (4, 4), ()
+_SHAPES = {
+    "axis_angle_rotation": (V3, SCALAR), "cross_force": (V6, V6), "cross_motion": (V6, V6),
+    "crf": (V6,), "crm": (V6,), "force_transform_transpose": (M3, V3, V6),
+    "homogeneous": (M3, V3), "motion_transform": (M3, V3, V6),
+    "motion_transform_inverse": (M3, V3, V6), "pose_error": (M4, M4), "pose_inverse": (M4,),
+    "quat_multiply": (V4, V4), "quat_normalize": (V4,), "quat_to_rotation": (V4,),
+    "rigid_inertia_apply": (SCALAR, V3, M3, V6),
+    "rigid_inertia_to_parent": (SCALAR, V3, M3, M3, V3),
+    "rotation_to_quat": (M3,), "rotation_to_rpy": (M3,), "rpy_to_rotation": (V3,),
+    "se3_exp": (V6,), "skew": (V3,), "so3_exp": (V3,), "so3_log": (M3,),
+    "spatial_inertia": (SCALAR, V3, M3), "spatial_inertia_parameters": (SCALAR, V3, M3),
+    "xmat": (M3, V3),
+}
+"""The shape of each argument of each exported function (the kernels do not check them)."""
+
+
+def _python_face(kernel, shapes):
+    names = kernel.py_func.__code__.co_varnames[:len(shapes)]
+
     @functools.wraps(kernel)
     def call(*args):
+        if len(args) != len(shapes):
+            raise TypeError(f"{kernel.__name__}() takes {len(shapes)} arguments, got {len(args)}")
+        for name, value, shape in zip(names, args, shapes):
+            if np.shape(value) != shape:
+                raise ValueError(f"{kernel.__name__}: {name} must have shape {shape}, got "
+                                 f"{np.shape(value)}")
         return kernel(*map(_argument, args))
 
     call.kernel = kernel
@@ -111,5 +136,5 @@ __all__ = [
 ]
 
 for _name in __all__:
-    globals()[_name] = _python_face(globals()[_name])
+    globals()[_name] = _python_face(globals()[_name], _SHAPES[_name])
 del _name

@@ -212,9 +212,15 @@ def rotation_to_rpy(R):
     """Rotation matrix (3, 3) → URDF roll-pitch-yaw (3,) in rad; roll = 0 at gimbal lock.
 
     The pitch is ``atan2(−R₂₀, |(R₀₀, R₁₀)|)``, exact to rounding up to the lock (``arcsin``
-    amplified rounding by 1/cos(pitch) there).
+    amplified rounding by 1/cos(pitch) there). Roll is taken from ``Rz(yaw)ᵀ R = Ry Rx``,
+    whose row 1 is ``[0, cos r, −sin r]``: near the lock yaw comes from entries of the size of
+    cos(pitch) and loses digits, and roll then makes up for them, so the angles still give
+    ``R`` back to rounding (roll from ``R₂₁, R₂₂`` alone was off by 1e-3 at 1e-13 rad).
     """
     pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
     if np.hypot(R[2, 1], R[2, 2]) < 1e-14:              # the lock: roll and yaw are one angle
         return np.array([0.0, pitch, np.arctan2(-R[0, 1], R[1, 1])])
-    return np.array([np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])])
+    yaw = np.arctan2(R[1, 0], R[0, 0])
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    roll = np.arctan2(sy * R[0, 2] - cy * R[1, 2], cy * R[1, 1] - sy * R[0, 1])
+    return np.array([roll, pitch, yaw])

@@ -308,7 +308,7 @@ def _check_options(dpi, view) -> None:
 
 
 def _check_number(name: str, value, high: float = np.inf, kind=Real) -> None:
-    """Raise ValueError unless ``value`` is a finite ``kind`` with 0 < value ≤ ``high`` (not a bool)."""
+    """Raise ValueError unless ``value`` is a finite ``kind`` (not a bool), 0 < value ≤ ``high``."""
     if not (isinstance(value, kind) and not isinstance(value, (bool, np.bool_))
             and np.isfinite(value) and 0 < value <= high):
         bound = f"in (0, {high:g}]" if np.isfinite(high) else "> 0"
