@@ -350,3 +350,16 @@ def test_project_velocity_checks_its_metric_on_every_system():
         for system in (s, cd.System(dataclasses.replace(s.description, payload=None))):
             with pytest.raises(ValueError, match="metric must be 'kinetic' or 'euclidean'"):
                 cd.project_velocity(system, cd.State.at_rest(system), metric="bogus")
+
+
+def test_ragged_joint_arrays_are_named(servicer):
+    """Before: NumPy's "inhomogeneous shape" message, which names no field."""
+    s, _ = servicer
+    with pytest.raises(ValueError, match="^State.qd must be a vector of numbers"):
+        cd.State(base_position=[0, 0, 0], base_quaternion=[0, 0, 0, 1], base_twist=[0] * 6,
+                 q=[0.1, 0.2], qd=[[1, 2], [3]])
+    with pytest.raises(ValueError, match=r"^State.qd must have shape \(2,\) to match State.q"):
+        cd.State(base_position=[0, 0, 0], base_quaternion=[0, 0, 0, 1], base_twist=[0] * 6,
+                 q=[0.1, 0.2], qd=[1.0])
+    with pytest.raises(ValueError, match="^State.q must be a vector of numbers"):
+        cd.State.at_rest(s, q=[[1, 2], [3]])

@@ -262,3 +262,17 @@ def test_a_non_finite_twist_is_named(case):
     system, state = case
     with pytest.raises(ValueError, match="twist\\(t\\) returned NaN or infinite values at t = 0.5 s"):
         ResolvedRate(system, lambda t: np.full(6, np.nan))(0.5, state)
+
+
+def test_a_path_samples_numbers_and_pickles_read_only():
+    """Before: sample('1.0s') gave float()'s message, and an unpickled path was writeable."""
+    import copy
+    import pickle
+    path = PosePath(times=[0.0, 1.0], poses=[np.eye(4), np.eye(4)])
+    for t in ("1.0s", np.array([1.0, 2.0]), True):
+        with pytest.raises(TypeError, match="PosePath.sample: t must be a number"):
+            path.sample(t)
+    for twin in (pickle.loads(pickle.dumps(path)), copy.deepcopy(path)):
+        assert not (twin.times.flags.writeable or twin.poses.flags.writeable
+                    or twin._log.flags.writeable)
+        np.testing.assert_array_equal(twin.sample(0.4)[1], path.sample(0.4)[1])

@@ -62,15 +62,15 @@ class State:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         q = _vector("q", self.q, None)
         n = q.shape[0]
-        if np.shape(self.qd) != (n,) and np.ndim(self.qd) == 1:
-            raise ValueError(f"State.qd must have shape ({n},) to match State.q, got "
-                             f"{np.shape(self.qd)}")
+        qd = _vector("qd", self.qd, None)
+        if qd.shape != (n,):
+            raise ValueError(f"State.qd must have shape ({n},) to match State.q, got {qd.shape}")
         x = np.empty(13 + 2 * n)          # one buffer; the fields are views into it
         x[0:3] = _vector("base_position", self.base_position, 3)
         x[3:7] = _vector("base_quaternion", self.base_quaternion, 4)
         x[7:13] = _vector("base_twist", self.base_twist, 6)
         x[13:13 + n] = q
-        x[13 + n:] = _vector("qd", self.qd, n)
+        x[13 + n:] = qd
         view = x.view()
         view.flags.writeable = False
         fields = (view[0:3], view[3:7], view[7:13], view[13:13 + n], view[13 + n:])
@@ -92,12 +92,12 @@ class State:
         base_position : (3,) world frame, m. base_quaternion : (4,) base → world ``[x, y, z, w]``.
         """
         n = system.n_joints
-        if q is not None and np.shape(q) != (n,):
+        q = system.model.home if q is None else _vector("q", q, None)
+        if q.shape != (n,):
             raise ValueError(f"State.at_rest: q must have shape ({n},) for {system.name!r}, got "
-                             f"{np.shape(q)}")
+                             f"{q.shape}")
         return cls(base_position=base_position, base_quaternion=base_quaternion,
-                   base_twist=np.zeros(6), q=system.model.home if q is None else q,
-                   qd=np.zeros(n))
+                   base_twist=np.zeros(6), q=q, qd=np.zeros(n))
 
     def replace(self, **changes) -> "State":
         """A copy with the given fields replaced."""

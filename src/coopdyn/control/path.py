@@ -9,6 +9,7 @@ ends), the position on the straight line and the orientation on the geodesic
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,6 +96,10 @@ class PosePath:
             a.flags.writeable = False
             object.__setattr__(self, name, a)
 
+    def __reduce__(self):
+        """Pickled and copied by its waypoints: rebuilt through the checks, read-only."""
+        return type(self), (np.array(self.times), np.array(self.poses))
+
     @classmethod
     def from_waypoints(cls, waypoints) -> "PosePath":
         """From ``[(t, xyz, rpy), ...]`` (s, m, rad; URDF roll-pitch-yaw)."""
@@ -117,6 +122,8 @@ class PosePath:
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(pose (4, 4), twist (6,) [ω; v], acceleration (6,) [ω̇; a])`` at ``t`` (s), world:
         m; rad/s and m/s; rad/s² and m/s² (``v``, ``a`` of the pose's origin)."""
+        if isinstance(t, (bool, np.bool_)) or not isinstance(t, numbers.Real):
+            raise TypeError(f"PosePath.sample: t must be a number (s), got {t!r}")
         t = float(t)
         if t != t:
             raise ValueError("PosePath.sample: t is NaN")
