@@ -276,3 +276,18 @@ def test_a_fixed_base_ignores_base_inputs_even_when_they_are_not_finite():
             cd.inverse_dynamics(system, state, plain.qdd, base_acc=wrench).tau, inverse)
         np.testing.assert_array_equal(
             cd.inverse_dynamics(system, state, plain.qdd, base_wrench=wrench).tau, inverse)
+
+
+def test_kernels_are_cached_even_where_numba_has_no_place_of_its_own(tmp_path):
+    """A read-only install run by a user without a home: Numba can write neither beside the
+    sources nor in its user-wide cache, and refused to compile (``import coopdyn`` failed;
+    found by a helper). coopdyn then gives it a folder in the temporary directory."""
+    import tempfile
+
+    from coopdyn._jit import fallback_cache_dir, writable
+    assert fallback_cache_dir(lambda folder: True) is None
+    chosen = fallback_cache_dir(lambda folder: False)
+    assert chosen.startswith(tempfile.gettempdir()) and "coopdyn-numba" in chosen
+    assert writable(tmp_path / "new")
+    (tmp_path / "file").write_text("")
+    assert not writable(tmp_path / "file" / "below")      # a file where the folder would be

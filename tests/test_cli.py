@@ -78,6 +78,7 @@ def test_compile_runs_every_job_and_reports_it():
     r = invoke("compile", "--jobs", "1")
     assert r.exit_code == 0, r.output
     assert all(f"{job.__name__} " in r.stdout for job in compile_jobs.JOBS)
+    assert "), in __pycache__ beside the sources in" in r.stdout    # where, not only how long
 
 
 def test_compile_calls_every_public_kernel_function():

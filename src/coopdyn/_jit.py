@@ -30,9 +30,49 @@ arguments anyway, so they call their hottest kernels through :class:`Entry` inst
 
 from __future__ import annotations
 
+import os
+import tempfile
+from pathlib import Path
+
 import numba
 
 _MATH = {"contract", "reassoc", "nsz", "arcp"}
+
+
+def writable(folder: str | Path) -> bool:
+    """Whether files can be made in ``folder`` (made if missing), as Numba's cache needs."""
+    try:
+        os.makedirs(folder, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
+
+
+def fallback_cache_dir(can_write=writable) -> str | None:
+    """Where Numba must cache when it can write neither beside the sources (``__pycache__``)
+    nor in its user-wide cache (a read-only install run by a user without a home): a folder
+    of the user's in the temporary directory. None when Numba has a place of its own;
+    without one it refused to compile at all, and ``import coopdyn`` failed."""
+    from numba.misc.appdirs import AppDirs
+    if can_write(Path(__file__).parent / "__pycache__") or can_write(
+            AppDirs(appname="numba", appauthor=False).user_cache_dir):
+        return None
+    return os.path.join(tempfile.gettempdir(), f"coopdyn-numba-{getattr(os, 'getuid', str)()}")
+
+
+if not numba.config.CACHE_DIR:           # NUMBA_CACHE_DIR, when set, is the user's choice
+    numba.config.CACHE_DIR = fallback_cache_dir() or ""
+
+
+def cache_location(kernel) -> str:
+    """Where the kernels are cached, in words (``kernel``: any of them, all are cached alike):
+    beside the sources, or the folder that holds them."""
+    from numba.misc.appdirs import AppDirs
+    folder = Path(kernel._cache._cache_path)
+    if folder == Path(kernel.py_func.__code__.co_filename).parent / "__pycache__":
+        return f"__pycache__ beside the sources in {Path(__file__).parent}"
+    return numba.config.CACHE_DIR or AppDirs(appname="numba", appauthor=False).user_cache_dir
 
 jit = numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=_MATH)
 """Decorator for every compiled kernel: no Python objects, cached on disk."""

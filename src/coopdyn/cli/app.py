@@ -290,8 +290,10 @@ def compile_(jobs: Annotated[Optional[int], typer.Option(
         with stderr().status("compiling the kernels (a minute or two on an empty cache)"):
             timings = compile_kernels(jobs)
         parts = ", ".join(f"{name} {seconds:.1f} s" for name, seconds in timings)
-        stdout().print(f"kernels cached in {time.perf_counter() - start:.1f} s ({parts})",
-                       markup=False)
+        from coopdyn._jit import cache_location
+        from coopdyn.spatial.rotation import skew
+        stdout().print(f"kernels cached in {time.perf_counter() - start:.1f} s ({parts}), "
+                       f"in {cache_location(skew)}", markup=False)
 
 
 # -- info --------------------------------------------------------------------------------
