@@ -199,6 +199,18 @@ def test_meshes_are_never_loaded(tmp_path):
     assert len(chain.joints) == 1
 
 
+def test_a_slip_in_the_geometry_does_not_stop_the_dynamics(tmp_path):
+    """Visual and collision elements are never used: a <capsule> (unknown to the parser), a
+    three-number rgba or a box with two sizes there used to stop the model loading."""
+    slips = ('<visual><geometry><capsule radius="0.1" length="0.3"/></geometry>'
+             '<material name="m"><color rgba="1 0 0"/></material></visual>'
+             '<collision><geometry><box size="1 2"/></geometry></collision>')
+    body = (f'<material name="top"/><link name="a">{slips}</link>'
+            f'<link name="b">{slips}{INERTIAL}</link>' + _joint("j", "revolute", "a", "b"))
+    chain = urdf_chain(UrdfArm(name="x", urdf=_write(tmp_path, body), root_link="a", tip_link="b"))
+    assert len(chain.joints) == 1 and chain.joints[0].mass == 1.0
+
+
 def test_parser_warnings_are_silent(capfd):
     urdf_chain(panda_arm("p"))  # panda.urdf has attributes urdf_parser_py does not know
     out, err = capfd.readouterr()
@@ -266,6 +278,17 @@ REJECTIONS = {
     "inverted limits": (_links("a", "b") + _joint("j1", "revolute", "a", "b").replace(
         'lower="-1" upper="1"', 'lower="1.5" upper="-1.5"'), "a", "b", "urdf",
         ["'j1'", "lower 1.5 > upper -1.5"]),
+    # before (a helper's review): locked at zero, so H[1,1] was 0.01 instead of 0.82
+    "an off-chain joint mimics a chain joint": (
+        _links("a", "b", "c", "bar") + _joint("j1", "revolute", "a", "b")
+        + _joint("j2", "revolute", "b", "c")
+        + _joint("jm", "revolute", "b", "bar", '<mimic joint="j2"/>'), "a", "c", "urdf",
+        ["'jm'", "mimics 'j2'", "not supported"]),
+    # before: accepted, the root's mass lumped into the last body
+    "a cycle through the root": (_links("a", "b", "c") + _joint("j1", "revolute", "a", "b")
+                                 + _joint("j2", "revolute", "b", "c")
+                                 + _joint("j3", "revolute", "c", "a"), "a", "c", "urdf",
+                                 ["no single tree", "0 links have no parent"]),
 }
 
 
@@ -306,6 +329,16 @@ def test_missing_file(tmp_path):
     with pytest.raises(cd.ModelError, match="cannot read the URDF file .*nowhere.urdf") as info:
         cd.load_system(model)
     assert info.value.field == "arms[1].urdf"
+
+
+def test_a_file_whose_root_is_no_robot_is_named(tmp_path):
+    """Before: an MJCF file gave "Required attribute not set in XML: name"."""
+    mjcf = tmp_path / "arm.xml"
+    mjcf.write_text('<mujoco model="m"><worldbody/></mujoco>')
+    model = _system_with_urdf_arm(tmp_path, str(mjcf), "a", "b")
+    with pytest.raises(cd.ModelError, match=r"arms\[1\].urdf: .*arm.xml: the root element is "
+                                            r"<mujoco>, not <robot>: this is no URDF file"):
+        cd.load_system(model)
 
 
 def test_massless_links_fixed_to_a_body_are_merged(tmp_path):

@@ -8,9 +8,11 @@ How the chain is built:
 - The joints on the path from ``root_link`` to ``tip_link`` become the arm's joints, base to
   tip. ``revolute`` and ``continuous`` are revolute joints (``continuous`` has no position
   limit), ``prismatic`` is prismatic, ``fixed`` joints are merged away. ``floating``,
-  ``planar`` and ``mimic`` joints on the path are rejected. Joints off the path (gripper
-  fingers, say) are locked at zero: the links they carry are part of the body they hang from
-  (as Pinocchio's ``buildReducedModel`` at the neutral configuration has them).
+  ``planar`` and ``mimic`` joints on the path are rejected, and so are joints off it that
+  mimic one on it. Joints off the path (gripper fingers, say) are locked at zero: the links
+  they carry are part of the body they hang from (as Pinocchio's ``buildReducedModel`` at
+  the neutral configuration has them). ``<visual>``, ``<collision>`` and ``<material>`` are
+  dropped before parsing: a slip in geometry does not stop a model whose dynamics are fine.
 - A fixed joint's transform is composed into the next moving joint's placement, or, after the
   last moving joint, into the tool: ``Chain.tool`` = (fixed transforms from the last moving
   link to ``tip_link``) · ``arm.tool``.
@@ -19,9 +21,10 @@ How the chain is built:
   are lumped about the common COM: each ``<inertial>`` origin (xyz and rpy) is honoured, then
   the parallel-axis theorem. The links rigidly attached to ``root_link`` belong to the base:
   give their mass in the model file's ``base``.
-- A moving body whose lumped mass is zero is rejected: the joint-space inertia would be
-  singular. Massless links (no ``<inertial>``, e.g. ``tool0`` or a TCP frame) are fine
-  when attached by fixed joints. So is the last moving body when it has no inertia about its
+- A moving body whose lumped mass is zero is rejected, as a DH link of zero mass is (for the
+  last body the joint-space inertia would be singular; a massless body between two joints,
+  a universal joint's cross, is a restriction of coopdyn's). Massless links (no
+  ``<inertial>``, e.g. ``tool0`` or a TCP frame) are fine when attached by fixed joints. So is the last moving body when it has no inertia about its
   joint's axis (a point mass on a revolute axis, say).
 - Each ``<inertial>`` must be positive semi-definite and keep the triangle inequality of its
   principal moments (to 1e-6 relative: printed values are rounded).
@@ -58,6 +61,7 @@ def urdf_chain(arm: UrdfArm) -> Chain:
     parent_of, children_of = _tree(robot, arm.urdf)
     path = _path(robot, parent_of, arm)
     on_path = {joint.name for joint in path}
+    _check_mimics(robot, on_path, arm.urdf)
     joints, T = [], np.eye(4)  # T: fixed transforms since the last moving body (or the root)
     for joint in path:
         T = T @ _origin(joint.origin)
@@ -105,6 +109,7 @@ def read_urdf(path: str):
                          field="urdf") from None
     from urdf_parser_py.urdf import URDF
     from urdf_parser_py.xml_reflection import core
+    text = _dynamics_only(text, path)
     saved, core.on_error = core.on_error, lambda message: None  # unknown tags and attributes
     try:
         return URDF.from_xml_string(text)
@@ -113,6 +118,28 @@ def read_urdf(path: str):
                          field="urdf") from None
     finally:
         core.on_error = saved
+
+
+def _dynamics_only(text: bytes, path: str) -> bytes:
+    """The URDF without what the dynamics never reads (``<visual>``, ``<collision>``, and
+    ``<material>`` at the top), so that a slip there (a ``<capsule>``, an rgba of three
+    numbers) does not stop the model loading; ModelError for text that is no XML or whose
+    root is no ``<robot>`` (an MJCF file, say)."""
+    import xml.etree.ElementTree as ET
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as err:
+        raise ModelError(f"cannot parse the URDF file {path}: not valid XML ({err})",
+                         field="urdf") from None
+    tag = root.tag.rsplit("}", 1)[-1]
+    if tag != "robot":
+        raise ModelError(f"{path}: the root element is <{tag}>, not <robot>: this is no URDF "
+                         "file", field="urdf")
+    for parent in [root, *root.iter("link")]:
+        for child in list(parent):
+            if child.tag in ("visual", "collision") or (parent is root and child.tag == "material"):
+                parent.remove(child)
+    return ET.tostring(root)
 
 
 def _tree(robot, urdf: str):
@@ -134,6 +161,11 @@ def _tree(robot, urdf: str):
                              f"({parent_of[joint.child].name!r}, {joint.name!r})", field="urdf")
         parent_of[joint.child] = joint
         children_of.setdefault(joint.parent, []).append(joint)
+    roots = [name for name in links if name not in parent_of]
+    if len(roots) != 1:                  # none: a cycle; several: more than one tree
+        raise ModelError(f"{urdf}: the links form no single tree: {len(roots)} links have no "
+                         f"parent joint ({_listing(roots)}), where a URDF has exactly one",
+                         field="urdf")
     return parent_of, children_of
 
 
@@ -162,6 +194,17 @@ def _path(robot, parent_of, arm: UrdfArm) -> list:
             raise ModelError(f"{arm.urdf}: joint {joint.name!r} mimics {joint.mimic.joint!r}; "
                              "mimic joints are not supported", field="urdf")
     return path
+
+
+def _check_mimics(robot, on_path: set, urdf: str) -> None:
+    """An off-chain joint that mimics a chain joint moves with it, and cannot be locked at
+    zero as the other off-chain joints are (a parallelogram bar, say): rejected."""
+    for joint in robot.joints:
+        if joint.mimic is not None and joint.name not in on_path and joint.mimic.joint in on_path:
+            raise ModelError(f"{urdf}: joint {joint.name!r}, off the chain, mimics "
+                             f"{joint.mimic.joint!r} on it, so it moves with it; mimic joints "
+                             "are not supported (make it fixed, or leave its link out)",
+                             field="urdf")
 
 
 def _listing(names, limit: int = 12) -> str:
@@ -231,9 +274,9 @@ def _lumped(robot, children_of, joint, on_path: set, urdf: str):
     mass = sum(m for m, _, _ in parts)
     if not mass > 0.0:
         raise ModelError(f"{urdf}: joint {joint.name!r} moves link {joint.child!r}, which has no "
-                         "mass (nor has any link fixed to it); a massless moving body makes the "
-                         "dynamics singular: give it an <inertial> or make the joint fixed",
-                         field="urdf")
+                         "mass (nor has any link fixed to it); coopdyn needs every moving body "
+                         "to have mass (a massless last one would make the dynamics singular): "
+                         "give it an <inertial> or make the joint fixed", field="urdf")
     com = sum(m * c for m, c, _ in parts) / mass
     inertia = np.zeros((3, 3))
     for m, c, I in parts:
