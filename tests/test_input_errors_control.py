@@ -80,6 +80,24 @@ def test_squeeze_of_the_wrong_shape(case, hold):
         PayloadTracking(system, hold, squeeze=np.full((2, 6), np.nan))
 
 
+def test_radial_squeeze_checks_its_force(case, hold):
+    """Before: NaN gave NaN pushes, True pushed with 1 N, text raised from NumPy, a system
+    without a payload gave zeros; a 0-d array was refused as a squeeze (found by a helper)."""
+    import dataclasses
+    system, _ = case
+    radial = cd.control.radial_squeeze
+    with pytest.raises(ValueError, match="squeeze must be a finite force"):
+        radial(system, float("nan"))
+    for force in (True, "20"):
+        with pytest.raises(TypeError, match="the squeeze force must be a number"):
+            radial(system, force)
+    bare = cd.System(dataclasses.replace(system.description, payload=None))
+    with pytest.raises(ValueError, match="radial_squeeze needs a payload"):
+        radial(bare, 20.0)
+    np.testing.assert_array_equal(PayloadTracking(system, hold, squeeze=np.array(20.0)).squeeze,
+                                  radial(system, 20.0))
+
+
 def test_posture_of_the_wrong_shape(case, hold):
     system, _ = case
     with pytest.raises(BAD, match=r"posture must have shape \(14,\).*got shape \(3,\)"):

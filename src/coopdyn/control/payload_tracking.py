@@ -23,6 +23,7 @@ from coopdyn.control.path import PosePath
 from coopdyn.dynamics import consistent_accelerations, inverse_dynamics
 from coopdyn.kinematics import forward_kinematics, payload_twist
 from coopdyn.spatial import pose_error
+from coopdyn.state import require_payload
 
 
 class PayloadTracking:
@@ -112,7 +113,15 @@ class PayloadTracking:
 
 def radial_squeeze(system, force: float) -> np.ndarray:
     """(m, 6) ``[n; f]`` per grasp, payload frame: each EE pushes with ``force`` (N) toward
-    the payload COM (none for a grasp at the COM)."""
+    the payload COM (none for a grasp at the COM). ``force``: a finite number (negative
+    pulls); the system must have a payload."""
+    if isinstance(force, np.ndarray) and force.ndim == 0:
+        force = force.item()
+    if isinstance(force, (bool, np.bool_)) or not isinstance(force, numbers.Real):
+        raise TypeError(f"the squeeze force must be a number (N), got {force!r}")
+    if not np.isfinite(force):
+        raise ValueError(f"squeeze must be a finite force (N), got {force!r}")
+    require_payload(system, "radial_squeeze")
     g = np.asarray(system.model.arms["grasp_p"], float)
     length = np.linalg.norm(g, axis=1, keepdims=True)
     f = -force * np.divide(g, length, out=np.zeros_like(g), where=length > 1e-9)
@@ -121,10 +130,8 @@ def radial_squeeze(system, force: float) -> np.ndarray:
 
 def _squeeze(system, squeeze) -> np.ndarray:
     """The squeeze set point checked: (m, 6), or a number: :func:`radial_squeeze`."""
-    if isinstance(squeeze, numbers.Real) and not isinstance(squeeze, bool):
-        if not np.isfinite(squeeze):
-            raise ValueError(f"squeeze must be a finite force (N), got {squeeze!r}")
-        squeeze = radial_squeeze(system, float(squeeze))
+    if np.ndim(squeeze) == 0 and not isinstance(squeeze, (str, bytes)):   # a force, N
+        squeeze = radial_squeeze(system, squeeze)
     squeeze = as_array("squeeze", squeeze, (system.n_arms, 6), hint=", one [n; f] per grasp "
                        "(payload frame), or a force in N toward the COM")
     if system.n_arms == 1 and np.any(squeeze):
