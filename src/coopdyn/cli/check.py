@@ -142,8 +142,8 @@ def arms_table(system: cd.System, state: cd.State) -> Table:
     masses = arm_masses(system)
     for arm, sigma in zip(system.description.arms, _sigma_min(system, state)):
         s = system.joint_slice(arm.name)
-        t.add_row(arm.name, _front_end(arm), str(s.stop - s.start), f"{masses[arm.name]:.4g}",
-                  f"{sigma:.3g}")
+        t.add_row(*map(Text, (arm.name, _front_end(arm), str(s.stop - s.start),
+                              f"{masses[arm.name]:.4g}", f"{sigma:.3g}")))     # no markup
     return t
 
 
@@ -159,8 +159,8 @@ def joints_table(system: cd.System, state: cd.State) -> Table:
     for i, full in enumerate(system.joint_names):
         arm, joint = full.split("/", 1)
         kind = "prism." if b["joint_type"][i] == PRISMATIC else "rev."
-        t.add_row(arm, joint, kind, f"{state.q[i]:.4g}",
-                  *(_limit(b[k][i]) for k in ("lower", "upper", "velocity_limit", "effort_limit")))
+        t.add_row(*map(Text, (arm, joint, kind, f"{state.q[i]:.4g}", *(
+            _limit(b[k][i]) for k in ("lower", "upper", "velocity_limit", "effort_limit")))))
     return t
 
 

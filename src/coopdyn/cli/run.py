@@ -58,7 +58,8 @@ def simulate_scenario(scenario: Scenario, progress: Callable[[float], None] | No
     """:func:`coopdyn.simulate` with the scenario's system, state, controller and settings.
 
     Ctrl-C stops the run between two control periods: the trajectory so far comes back
-    with status ``"interrupted"``.
+    with status ``"interrupted"``; so it does, with status ``"error"``, when the controller
+    raises.
     """
     with deferred_interrupt() as check:
         def report(fraction: float) -> None:
@@ -66,9 +67,16 @@ def simulate_scenario(scenario: Scenario, progress: Callable[[float], None] | No
             if progress is not None:
                 progress(fraction)
 
-        return cd.simulate(scenario.system, scenario.state, controller=scenario.controller,
-                           base_wrench=scenario.base_wrench, progress=report,
-                           **scenario.settings)
+        try:
+            return cd.simulate(scenario.system, scenario.state, controller=scenario.controller,
+                               base_wrench=scenario.base_wrench, progress=report,
+                               **scenario.settings)
+        except Exception as err:
+            # the controller raised at some state (a gain that overflows, say): a fault of
+            # the run, whose rows so far are kept, not an internal error
+            if getattr(err, "trajectory", None) is None:
+                raise
+            return err.trajectory
 
 
 @contextmanager

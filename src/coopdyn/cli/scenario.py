@@ -120,10 +120,13 @@ def build_scenario(document: dict, path: Path, *, duration: float | None = None)
         raise ModelError("is a model file, not a scenario: name it in a scenario's system: "
                          "field (coopdyn check validates it)", source=source)
     spec = schema.parse_scenario(document, source=source)
-    warnings = path_warnings(spec)     # against the file's own duration
+    warnings = path_warnings(spec)     # a shorter --duration cuts the path on purpose
     try:
         if duration is not None:
+            own = spec.simulation.duration
             spec = _override_duration(spec, duration)
+            if spec.simulation.duration > own:      # the file's own end is not the run's then
+                warnings = path_warnings(spec)
         scenario = _build(spec, path)
         _check_storage(scenario, "simulation.duration" if duration is None else "--duration")
         return dataclasses.replace(scenario, warnings=warnings + scenario.warnings)
@@ -161,8 +164,9 @@ def path_warnings(spec: schema.ScenarioFile) -> tuple[str, ...]:
     if late:
         notes.append(f"controller.path.waypoints[{late[0]}]: t = {path.waypoints[late[0]].t:g} s "
                      f"is after the end of the run ({end:g} s); the path is cut short")
-    rpy = np.array([[0.0, 0.0, 0.0]] + [w.rpy for w in path.waypoints])  # the start: no offset
-    turn = np.flatnonzero(np.abs(np.diff(rpy, axis=0)).max(axis=1) > np.pi)
+    start = [] if path.frame == "world" else [[0.0, 0.0, 0.0]]   # relative: no offset at t 0
+    rpy = np.array(start + [w.rpy for w in path.waypoints])       # (world: the start unknown)
+    turn = np.flatnonzero(np.abs(np.diff(rpy, axis=0)).max(axis=1) > np.pi) + (not start)
     if turn.size:
         notes.append(f"controller.path.waypoints[{turn[0]}].rpy: an angle change over 180° "
                      f"from the {'previous waypoint' if turn[0] else 'start'} is reached the "
@@ -176,7 +180,7 @@ def loop_warnings(spec: schema.ScenarioFile, system: cd.System, state: cd.State)
     sampled loop lose its damping, and unstable near ω·T ≈ 2), and a period as long as the run."""
     sim = spec.simulation
     period = sim.control_period or sim.dt
-    notes = [f"{field}: {omega:g} × control period {period:g} s = {omega * period:.2g} (> 0.5): "
+    notes = [f"{field}: {omega:g} × control period {period:g} s = {omega * period:.3g} (> 0.5): "
              "the sampled loop may be unstable; shorten simulation.control_period or lower the gain"
              for field, omega in loop_rates(spec.controller, spec.base, system, state)
              if omega * period > 0.5]

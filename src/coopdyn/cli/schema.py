@@ -42,8 +42,11 @@ class _Block(BaseModel):
 def _increasing(times, field: str) -> None:
     for k in range(1, len(times)):
         if not times[k] > times[k - 1]:
-            raise ModelError(f"must be strictly increasing in time ({times[k - 1]:g} s "
-                             f"then {times[k]:g} s)", field=field)
+            a, b = f"{times[k - 1]:g}", f"{times[k]:g}"
+            if a == b:                     # 1.0000001 then 1: shown as they were given
+                a, b = repr(times[k - 1]), repr(times[k])
+            raise ModelError(f"must be strictly increasing in time ({a} s then {b} s)",
+                             field=field)
 
 
 # -- initial state ------------------------------------------------------------------------
@@ -197,6 +200,14 @@ class JointPDBlock(_Block):
     kd: Positive | None = None                 # N·m·s/rad (N·s/m), every joint
     bias_compensation: bool = True
 
+    @model_validator(mode="after")
+    def _gains_used(self):
+        unused = {"bandwidth", "damping"} & self.model_fields_set
+        if self.kp is not None and self.kd is not None and unused:
+            raise ModelError("is unused when kp and kd are both given: give one or the other",
+                             field=sorted(unused)[0])
+        return self
+
 
 class NoController(_Block):
     """Zero joint torques."""
@@ -283,8 +294,8 @@ class ScenarioFile(_Block):
     @model_validator(mode="after")
     def _name_and_sampling(self):
         if self.name is not None and not _NAME.match(self.name):
-            raise ModelError("must be letters, digits, '_', '-' or '.' (it names the results "
-                             "folder)", field="name")
+            raise ModelError("must be ASCII letters, digits, '_', '-' or '.' (it names the "
+                             "results folder)", field="name")
         if self.outputs.sample_period is not None:
             whole_steps(self.outputs.sample_period, self.simulation.dt, "outputs.sample_period")
         return self

@@ -14,10 +14,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from rich import box
 from rich.table import Table
+from rich.text import Text
 from scipy.spatial.transform import Rotation
 
 import coopdyn as cd
 from coopdyn.control import radial_squeeze
+from coopdyn.model import PRISMATIC
 
 _DEG = 180.0 / np.pi
 
@@ -121,6 +123,7 @@ def _momentum_rows(system, traj, mode: str) -> list[Row]:
 
 def _torque_rows(system, traj) -> list[Row]:
     limits = np.asarray(system.model.bodies["effort_limit"], float)
+    prismatic = np.asarray(system.model.bodies["joint_type"]) == PRISMATIC
     rows = []
     for arm in system.arm_names:
         s = system.joint_slice(arm)
@@ -132,8 +135,13 @@ def _torque_rows(system, traj) -> list[Row]:
         note = f"{joint}" + (f", {100 * peak / limit:.2g}% of {limit:g}" if np.isfinite(limit)
                              and limit > 0 else "")
         rows.append(Row(f"joint_torque.{arm}", f"joint torque, {arm}", float(tau[-1].max()),
-                        peak, "N·m", note))
+                        peak, _effort_unit(prismatic[s]), note))
     return rows
+
+
+def _effort_unit(prismatic: np.ndarray) -> str:
+    """N·m for revolute joints, N for prismatic ones, both for an arm that has both."""
+    return "N" if prismatic.all() else "N·m or N" if prismatic.any() else "N·m"
 
 
 def _wrench_rows(system, traj) -> list[Row]:
@@ -239,15 +247,16 @@ def _fmt(x: float) -> str:
 
 
 def table(summary: Summary) -> Table:
-    """The summary as a Rich table: quantity, final, peak, unit, note."""
-    t = Table(title=summary.title, box=box.SIMPLE_HEAD, title_style="bold", pad_edge=False)
+    """The summary as a Rich table: quantity, final, peak, unit, note (plain text: a title
+    or an arm name with brackets is no Rich markup)."""
+    t = Table(title=Text(summary.title), box=box.SIMPLE_HEAD, title_style="bold", pad_edge=False)
     t.add_column("quantity", style="bold")
     t.add_column("final", justify="right")
     t.add_column("peak", justify="right")
     t.add_column("unit")
     t.add_column("note", style="dim")
     for r in summary.rows:
-        t.add_row(r.label, _fmt(r.final), _fmt(r.peak), r.unit, r.note)
+        t.add_row(*map(Text, (r.label, _fmt(r.final), _fmt(r.peak), r.unit, r.note)))
     return t
 
 
