@@ -641,3 +641,70 @@ def test_summary_json_reproduces_an_inline_urdf_system_from_anywhere(tmp_path):
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     assert build_scenario(settings, elsewhere / "again.yaml").system.n_joints == 14
+
+
+# -- 14. a second review of the command line -------------------------------------------------
+def test_brackets_in_names_are_text_not_markup(tmp_path):
+    """Before: "transfer [v2]" printed as "transfer", and "[/]" crashed the run after the
+    simulation with an internal error (Rich markup)."""
+    for title in ("transfer [v2]", "mass [/] load"):
+        path = write(tmp_path / "s.yaml", short(title=title, simulation={"duration": 0.01}))
+        r = invoke("run", path, "--no-progress", "--out", tmp_path / "out")
+        assert r.exit_code == 0, r.output
+        assert title in r.stdout
+
+
+def test_a_longer_duration_checks_the_path_against_the_runs_end(tmp_path):
+    """Before: the waypoint at 0.3 s was said to be cut short by the file's 0.1 s end."""
+    doc = short(controller={"type": "payload_tracking",
+                            "path": {"waypoints": [{"t": 0.3, "xyz": [0, 0, 0.01]}]}},
+                simulation={"duration": 0.1, "control_period": 0.005})
+    path = write(tmp_path / "s.yaml", doc)
+    assert "cut short" not in str(build_scenario(doc, path, duration=0.5).warnings)
+    assert "cut short" in str(build_scenario(doc, path, duration=0.2).warnings)
+    assert "cut short" in str(build_scenario(doc, path).warnings)
+
+
+def test_a_prismatic_arms_effort_is_in_newtons(tmp_path):
+    link = {"name": "slide", "joint": "prismatic", "dh": {}, "mass": 2.0,
+            "inertia": {"ixx": 0.01, "iyy": 0.01, "izz": 0.01},
+            "limits": {"lower": -1, "upper": 1, "velocity": 1, "effort": 100}}
+    doc = {"system": {"name": "slider", "gravity": [0, 0, -9.81], "base": {"fixed": True},
+                      "arms": [{"name": "a", "links": [link]}]},
+           "controller": {"type": "joint_pd"}, "simulation": {"duration": 0.01},
+           "outputs": {"files": ["summary"]}}
+    r = invoke("run", write(tmp_path / "s.yaml", doc), "--no-progress", "--out", tmp_path / "o")
+    assert r.exit_code == 0, r.output
+    row = next(line for line in r.stdout.splitlines() if "joint torque, a" in line)
+    assert " N " in row and "N·m" not in row, row
+
+
+def test_world_frame_waypoints_are_not_compared_with_zero(tmp_path):
+    """Before: a world yaw of 3.3 rad from a start at 2.5 rad warned of a half turn."""
+    doc = short(initial={"base": {"rpy": [0, 0, 2.5]}},
+                controller={"type": "payload_tracking", "path": {"frame": "world", "waypoints": [
+                    {"t": 0.1, "xyz": [-1.482, 1.107, 0.2], "rpy": [0, 0, 3.3]},
+                    {"t": 0.2, "xyz": [-1.482, 1.107, 0.2], "rpy": [0, 0, -0.1]}]}},
+                simulation={"duration": 0.2})
+    notes = [w for w in build_scenario(doc, tmp_path / "s.yaml").warnings if "180°" in w]
+    assert notes == [notes[0]] and notes[0].startswith("controller.path.waypoints[1].rpy")
+    assert "previous waypoint" in notes[0]
+
+
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")    # inf × 0, the point
+def test_a_controller_that_raises_is_a_fault_of_the_run(tmp_path):
+    """A null-space gain whose square overflows: the run ends with status error, exit 3, its
+    results written (before: an internal error, exit 1)."""
+    doc = short(controller={"type": "payload_tracking", "null_bandwidth": 1e160,
+                            "path": {"waypoints": [{"t": 0.005}]}},
+                simulation={"duration": 0.01})
+    r = invoke("run", write(tmp_path / "s.yaml", doc), "--no-progress", "--out", tmp_path / "o")
+    assert r.exit_code == 3, r.output
+    assert "fault (error): ValueError raised at t = 0 s" in r.output
+    assert (tmp_path / "o" / "summary.json").exists()
+
+
+def test_joint_pd_gains_are_given_one_way(tmp_path):
+    doc = short(controller={"type": "joint_pd", "kp": 100, "kd": 10, "bandwidth": 3})
+    one_error_line(invoke("check", write(tmp_path / "s.yaml", doc)),
+                   "controller.bandwidth: is unused when kp and kd are both given")
