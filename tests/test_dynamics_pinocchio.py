@@ -424,7 +424,7 @@ def test_consistent_accelerations_against_pinocchio(case):
 
 def test_load_distribution_is_the_least_norm_in_its_metric(case):
     """``load_distribution`` is the least ``‖f‖_Q`` (``Q = diag(1/ℓ², 1)`` per grasp, ``ℓ²`` the
-    mean squared grasp offset; :mod:`coopdyn.algorithms.distribution`) with the Pinocchio
+    mean squared grasp offset, at least (1 cm)²; :mod:`coopdyn.algorithms.distribution`) with the Pinocchio
     resultant ``f_o``: an independent minimum-norm least-squares solve in ``g = Q^½ f``; the
     internal part is the ``Q``-orthogonal complement; a squeeze adds exactly that part."""
     rng = np.random.default_rng(11)
@@ -433,7 +433,8 @@ def test_load_distribution_is_the_least_norm_in_its_metric(case):
     Wt = np.column_stack([pin_resultant(case, e.reshape(m, 6)) for e in np.eye(6 * m)])
     ref = case.ref                        # placements from pin_resultant's forward kinematics
     com = ref.data.oMi[ref.payload_joint].translation
-    l2 = np.mean([np.sum((ref.data.oMf[f].translation - com) ** 2) for f in ref.ee_frames])
+    l2 = max(np.mean([np.sum((ref.data.oMf[f].translation - com) ** 2) for f in ref.ee_frames]),
+             0.01 ** 2)                                       # at least 1 cm (the documented floor)
     root = np.tile([np.sqrt(l2)] * 3 + [1.0] * 3, m)          # Q^-½
     B = Wt * root                                             # Wᵀ Q^-½: g ↦ f_o
     f_o = rng.normal(size=6) * 10.0

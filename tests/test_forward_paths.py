@@ -130,3 +130,55 @@ def test_near_singular_grasps_are_judged_by_the_general_step():
         assert fused[-1] == per_grasp[-1], f"eps = {eps:.3g}"
         statuses.add(int(fused[-1]))
     assert statuses == {constrained.STATUS_OK, constrained.STATUS_REDUNDANT}   # both occur
+
+
+def _grasps_at(spread):
+    """Two 6R arms whose EE origins sit at (0, ±spread, 0.2), the payload COM at (0, 0, 0.2),
+    closed by construction (a helper's case)."""
+    from dataclasses import replace
+
+    from scipy.spatial.transform import Rotation
+
+    def arm(name, mount):
+        def link(alpha, a, theta=0.0, mass=3.0):
+            return Link(joint="revolute", dh=DH(alpha=alpha, a=a, theta=theta), mass=mass,
+                        com=(0.1, 0.01, 0.02), inertia=Inertia(0.02, 0.05, 0.05))
+        h = np.pi / 2
+        return Arm(name=name, mount=mount, links=(link(0, 0), link(h, 0), link(0, 0.4),
+                                                  link(h, 0.4), link(-h, 0, h, 1.0),
+                                                  link(h, 0, 0, 1.0)))
+    d = Description(base=Base(mass=40.0, com=(0, 0.05, 0.1), inertia=Inertia(4.0, 5.0, 6.0)),
+                    arms=(arm("a", Pose(xyz=(-0.9, 0, 0))),
+                          arm("b", Pose(xyz=(0.9, 0, 0), rpy=(0, 0, np.pi)))))
+    q = np.r_[0, -0.3, 0.6, 0.3, 0.8, -0.4, 0, -0.3, 0.6, -0.21, -0.56, 0.28]
+    state = cd.State(base_position=np.zeros(3), base_quaternion=[0, 0, 0, 1.0],
+                     base_twist=np.zeros(6), q=q, qd=np.zeros(12))
+    T = cd.forward_kinematics(cd.System(d), state).ee_poses
+    arms = tuple(replace(a, tool=Pose(xyz=tuple(Tj[:3, :3].T @ (np.r_[0, y, 0.2] - Tj[:3, 3]))))
+                 for a, Tj, y in zip(d.arms, T, (spread, -spread)))
+    d = replace(d, arms=arms)
+    T = cd.forward_kinematics(cd.System(d), state).ee_poses
+    grasps = tuple(Grasp(arm=a.name, xyz=tuple(Tj[:3, 3] - [0, 0, 0.2]),
+                         rpy=tuple(Rotation.from_matrix(Tj[:3, :3]).as_euler("xyz")))
+                   for a, Tj in zip(arms, T))
+    return cd.System(replace(d, payload=Payload(mass=5.0, inertia=Inertia(0.1, 0.12, 0.14),
+                                                grasps=grasps))), state
+
+
+def test_grasps_at_the_payload_com_are_regular_at_every_spread():
+    """The metric's length ℓ has a floor of 1 cm. Before, ℓ was the grasps' own spread: from
+    1e-7 m down to 1e-9 m the scaled moment rows fell below the pivot test, the grasps were
+    called redundant and q̈ was off by 30 (FD(ID(q̈)) by 17); and inverse dynamics shared a
+    moment as a force couple growing as 1/spread (2.6e5 N·m of torque at 1 µm, 4.7 at 0)."""
+    tau = np.random.default_rng(7).normal(size=12) * 2.0
+    at_com, state = _grasps_at(0.0)
+    ref = cd.forward_dynamics(at_com, state, tau).qdd
+    for spread in (1e-3, 1e-6, 1e-7, 1e-8, 2e-9, 5e-10):
+        system, state = _grasps_at(spread)
+        fd = cd.forward_dynamics(system, state, tau)
+        assert fd.regular, spread
+        assert_rel(fd.qdd, ref, rtol=1e-12, what=f"qdd at a spread of {spread:g} m")
+        inv = cd.inverse_dynamics(system, state, fd.qdd)
+        assert np.abs(inv.tau).max() < 10.0, spread
+        assert_rel(cd.forward_dynamics(system, state, inv.tau).qdd, fd.qdd, rtol=1e-12,
+                   what="FD(ID(qdd))")

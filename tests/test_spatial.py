@@ -242,8 +242,12 @@ def test_the_python_faces_check_every_arguments_shape():
     for function, args, message in bad:
         with pytest.raises(ValueError, match=message):
             function(*args)
-    with pytest.raises(TypeError, match=r"homogeneous\(\) takes 2 arguments, got 1"):
+    with pytest.raises(TypeError, match="missing a required argument: 'p'"):
         sp.homogeneous(np.eye(3))
+    np.testing.assert_array_equal(sp.homogeneous(R=np.eye(3), p=[0, 0, 1]),   # by name, as
+                                  sp.homogeneous(np.eye(3), [0, 0, 1]))     # help() shows
+    with pytest.raises(ValueError, match=r"spatial_inertia: com must have shape \(3,\)"):
+        sp.spatial_inertia(2.0, com=[0, 1], inertia_com=np.eye(3))
     for name in sp.__all__:                 # every face knows its kernel's arity
         face = getattr(sp, name)
         assert len(sp._SHAPES[name]) == face.kernel.py_func.__code__.co_argcount, name

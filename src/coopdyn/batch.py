@@ -14,7 +14,7 @@ import numpy as np
 from coopdyn.algorithms import constrained as _fd
 from coopdyn._packed import Packed, slot
 from coopdyn.dynamics import ForwardDynamics, _nonfinite
-from coopdyn.state import UNIT_QUATERNION_TOLERANCE, real_array
+from coopdyn.state import UNIT_QUATERNION_TOLERANCE, check_system, real_array
 
 
 class ForwardDynamicsBatch(Packed):
@@ -129,7 +129,7 @@ def forward_dynamics_batch(system, base_position, base_quaternion, base_twist, q
     tau (N, n), base_wrench (N, 6) or None — the frames and units of :class:`~coopdyn.State`
     and :func:`~coopdyn.forward_dynamics`. A NaN or infinite input in any row raises ValueError.
     """
-    m = system.model
+    m = check_system(system)
     X = state_vectors(base_position, base_quaternion, base_twist, q, qd)
     N = X.shape[0]
     if X.shape[1] != m.state_size:

@@ -276,8 +276,9 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     Returns ``(qdd (n,) rad/s² or m/s², base_acc (6,) base frame, rad/s² and m/s²)``. Raises
     ValueError if the arms cannot follow (least-squares residual above 1e-8 of the largest
     term of the demand: the payload, velocity and base accelerations the grasps need; the
-    grasp Jacobian's singular values below 1e-5 of its largest count as zero, so a system
-    conditioned worse than that is refused too), or for ``base_acc`` together with
+    grasp Jacobian's singular values below 1e-5 of its largest count as zero: near such a
+    singularity a feasible demand may be refused, and at a worse-conditioned configuration
+    one is met only to that residual), or for ``base_acc`` together with
     ``base_wrench`` (in every base mode). A fixed base ignores either (after checking its
     shape).
     """
@@ -350,6 +351,7 @@ def nonlinear_effects(system, state: State) -> np.ndarray:
 
     The base part is a wrench at the base origin, base frame (N·m, N); the joints' N·m or N.
     """
+    check_state(system, state)
     fb, tau = rnea(system, state, np.zeros(system.n_joints))
     return tau if system.fixed_base else np.concatenate([fb, tau])
 
@@ -388,8 +390,9 @@ def grasp_map(system, state: State) -> np.ndarray:
 
     Blocks ``[[1, 0], [−r̃_j, 1]]``: dimensionless, and m in ``r̃_j`` (grasp offsets from the
     payload COM)."""
-    W = np.empty((6 * system.n_arms, 6))
-    grasp_map_into(_offsets(system, state, "grasp_map"), W)
+    offsets = _offsets(system, state, "grasp_map")
+    W = np.empty((6 * offsets.shape[0], 6))
+    grasp_map_into(offsets, W)
     return W
 
 

@@ -221,9 +221,9 @@ def base_twist_from_momentum(system, state: State, momentum=None, *,
     the origin, N·m·s and N·s (default zero, the free-floating case of Eq. 6).
     ``state.base_twist`` is ignored. Returns ``[ω; v]``, rad/s and m/s.
     """
+    f = _frames(system, state)
     if system.fixed_base:
         raise ValueError("a fixed base has no momentum-determined twist")
-    f = _frames(system, state)
     m = system.model
     A, mc, hc, Ic = _mom.momentum_matrix_about_base(m.bodies, m.arms, m.system, f.Rb, f.pb,
                                                     f.Rw, f.pw, f.ee_R, f.ee_p)

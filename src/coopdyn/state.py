@@ -143,11 +143,7 @@ def check_state(system, state: State) -> None:
     """Boundary check: ``state`` fits ``system``. Raises ValueError with the field named."""
     if not isinstance(state, State):
         raise TypeError(f"expected a coopdyn.State, got {type(state).__name__}")
-    try:
-        model = system.model
-    except AttributeError:
-        raise TypeError(f"expected a coopdyn.System (coopdyn.load_system), got "
-                        f"{type(system).__name__}") from None
+    model = check_system(system)
     if state.vector.shape[0] != model.state_size:
         raise ValueError(f"State.q has {state.q.shape[0]} entries but {system.name!r} has "
                          f"{model.n_joints} joints")
@@ -155,9 +151,20 @@ def check_state(system, state: State) -> None:
         raise ValueError("State.base_twist must be zero for a fixed-base system")
 
 
+def check_system(system):
+    """Boundary check: ``system`` is a :class:`~coopdyn.System` (TypeError otherwise); returns
+    its compiled model."""
+    try:
+        return system.model
+    except AttributeError:
+        raise TypeError(f"expected a coopdyn.System (coopdyn.load_system), got "
+                        f"{type(system).__name__}") from None
+
+
 def require_payload(system, what: str) -> None:
     """Boundary check: ``system`` has a payload, which ``what`` (a function or an argument,
     e.g. ``"inverse_dynamics: internal_wrenches"``) needs."""
+    check_system(system)
     if not system.has_payload:
         raise ValueError(f"{what} needs a payload, and {system.name!r} has none")
 

@@ -3,11 +3,11 @@
 ``Wᵀ f_e = f_o`` has ``6m`` unknowns and 6 equations. coopdyn takes the solution of least
 norm in the unit-consistent metric
 
-    ‖f_e‖²_Q = Σ_j ( |n_j|² / ℓ² + |f_j|² ),    ℓ² = mean_j |r_j|²   (ℓ = 1 m if all r_j = 0),
+    ‖f_e‖²_Q = Σ_j ( |n_j|² / ℓ² + |f_j|² ),    ℓ² = max(mean_j |r_j|², (1 cm)²),
 
 with each EE wrench about its own EE origin and ``r_j`` the grasp offset from the payload
 COM. Moments are weighed against forces by the grasp's own length scale ``ℓ`` (N² units
-throughout); ``ℓ²`` is a model constant (``system.grasp_length_sq``), since rotating the
+throughout), at least :data:`~coopdyn.model.compile.GRASP_LENGTH_FLOOR`; ``ℓ²`` is a model constant (``system.grasp_length_sq``), since rotating the
 payload does not change the distances. The internal (squeeze) wrench is the ``Q``-orthogonal complement: the part
 of ``f_e`` in the null space of ``Wᵀ``.
 """

@@ -83,6 +83,15 @@ def _home(description: Description, chains: list[Chain]) -> np.ndarray:
     return np.array(q, dtype=np.float64)
 
 
+GRASP_LENGTH_FLOOR = 0.01
+"""The least length ``ℓ`` (m) that weighs moments against forces in the load-distribution
+metric (:mod:`coopdyn.algorithms.distribution`). Grasps closer to the payload COM than
+this (nearer than a gripper's size) are weighed as if this far: by their own tiny spread,
+a moment was shared as a force couple growing as 1/spread (2.5e5 N for 1 N·m at 1 µm),
+and the constraint solves, scaled by ``ℓ``, lost the moment rows (wrong accelerations for
+grasps within 1e-7 m of the COM)."""
+
+
 def _system_record(description: Description) -> np.ndarray:
     s = np.zeros(1, dtype=SYSTEM_DTYPE)
     base = description.base
@@ -100,6 +109,6 @@ def _system_record(description: Description) -> np.ndarray:
         s["payload_mass"] = payload.mass
         s["payload_inertia"] = payload.inertia.matrix
         l2 = float(np.mean([np.dot(g.xyz, g.xyz) for g in payload.grasps]))
-        s["grasp_length_sq"] = l2 if l2 > 1e-18 else 1.0   # the load-distribution metric
+        s["grasp_length_sq"] = max(l2, GRASP_LENGTH_FLOOR ** 2)   # the load-distribution metric
     s["gravity"] = description.gravity
     return s

@@ -66,7 +66,7 @@ SYSTEM_DTYPE = np.dtype([
     ("has_payload", np.bool_),
     ("payload_mass", np.float64),       # kg
     ("payload_inertia", np.float64, (3, 3)),  # about its COM, payload axes, kg·m²
-    ("grasp_length_sq", np.float64),    # ℓ² = mean |grasp offset|², m² (1 if all zero)
+    ("grasp_length_sq", np.float64),    # ℓ² = max(mean |grasp offset|², (1 cm)²), m²
     ("gravity", np.float64, (3,)),      # world frame, m/s²
 ], align=True)
 

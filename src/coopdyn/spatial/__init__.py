@@ -17,6 +17,7 @@ body (no compilation).
 """
 
 import functools
+import inspect
 
 import numpy as np
 
@@ -90,11 +91,12 @@ _SHAPES = {
 
 def _python_face(kernel, shapes):
     names = kernel.py_func.__code__.co_varnames[:len(shapes)]
+    signature = inspect.signature(kernel.py_func)
 
     @functools.wraps(kernel)
-    def call(*args):
-        if len(args) != len(shapes):
-            raise TypeError(f"{kernel.__name__}() takes {len(shapes)} arguments, got {len(args)}")
+    def call(*args, **kwargs):
+        if kwargs or len(args) != len(shapes):     # by name, as help() shows them
+            args = signature.bind(*args, **kwargs).args
         for name, value, shape in zip(names, args, shapes):
             if np.shape(value) != shape:
                 raise ValueError(f"{kernel.__name__}: {name} must have shape {shape}, got "
