@@ -423,10 +423,11 @@ def test_consistent_accelerations_against_pinocchio(case):
 
 
 def test_load_distribution_is_the_least_norm_in_its_metric(case):
-    """``load_distribution`` is the least ``‖f‖_Q`` (``Q = diag(1/ℓ², 1)`` per grasp, ``ℓ²`` the
-    mean squared grasp offset, at least (1 cm)²; :mod:`coopdyn.algorithms.distribution`) with the Pinocchio
-    resultant ``f_o``: an independent minimum-norm least-squares solve in ``g = Q^½ f``; the
-    internal part is the ``Q``-orthogonal complement; a squeeze adds exactly that part."""
+    """``load_distribution`` is the least ``‖f‖_Q`` (``Q = diag(1/ℓ², 1)`` per grasp, ``ℓ²``
+    the mean squared grasp offset, at least (1 cm)²; :mod:`coopdyn.algorithms.distribution`)
+    with the Pinocchio resultant ``f_o``: an independent minimum-norm least-squares solve in
+    ``g = Q^½ f``; the internal part is the ``Q``-orthogonal complement; a squeeze adds
+    exactly that part."""
     rng = np.random.default_rng(11)
     s, st = case.system, case.state
     m = s.n_arms

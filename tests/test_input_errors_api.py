@@ -363,3 +363,17 @@ def test_ragged_joint_arrays_are_named(servicer):
                  q=[0.1, 0.2], qd=[1.0])
     with pytest.raises(ValueError, match="^State.q must be a vector of numbers"):
         cd.State.at_rest(s, q=[[1, 2], [3]])
+
+
+def test_a_state_given_as_the_system_is_named(servicer):
+    """Before: an AttributeError from deep inside (found by a helper's docstring audit)."""
+    _, st = servicer
+    calls = [lambda: cd.payload_twist(st, st), lambda: cd.base_twist_from_momentum(st, st),
+             lambda: cd.constraint_jacobian(st, st), lambda: cd.grasp_map(st, st),
+             lambda: cd.nonlinear_effects(st, st),
+             lambda: cd.forward_dynamics_batch(st, st.base_position, st.base_quaternion,
+                                               st.base_twist, st.q, st.qd, np.zeros(14))]
+    for call in calls:
+        with pytest.raises(TypeError, match=r"expected a coopdyn.System \(coopdyn.load_system\), "
+                                            "got State"):
+            call()

@@ -114,7 +114,8 @@ class Kinematics(Packed):
 
 
 def forward_kinematics(system, state: State) -> Kinematics:
-    """Poses of the base, every link, every end-effector and the payload (Eq. 1).
+    """Poses of the base, every link, every end-effector and the payload (the link transforms
+    of Eq. 1).
 
     Returns :class:`Kinematics`: (4, 4) homogeneous world-frame poses, positions in m.
     """
@@ -167,7 +168,11 @@ def ee_jacobians(system, state: State) -> tuple[np.ndarray, np.ndarray]:
 
 
 def payload_twist(system, state: State, *, prescribed_motion=None) -> np.ndarray:
-    """Payload twist (6,) ``[ω; v_com]``, world frame, rad/s and m/s, from arm 0's end-effector."""
+    """Payload twist (6,) ``[ω; v_com]``, world frame, rad/s and m/s, from arm 0's end-effector.
+
+    prescribed_motion : (n, 6), optional: the paper's ``ξ`` as in :func:`link_velocities`
+        (row k ``[ω; v]`` in link k's frame, rad/s and m/s).
+    """
     require_payload(system, "payload_twist")
     return _momentum_terms(system, state, prescribed_motion)[7:]
 
@@ -194,6 +199,8 @@ def momentum(system, state: State, *, prescribed_motion=None) -> np.ndarray:
     """Total momentum (Eq. 5): (6,) ``[L; p]``, world frame, ``L`` about the world origin.
 
     Base, links and payload (moving with arm 0). Units N·m·s and N·s.
+    prescribed_motion : (n, 6), optional: the paper's ``ξ`` as in :func:`link_velocities`
+        (row k ``[ω; v]`` in link k's frame, rad/s and m/s).
     """
     return _momentum_terms(system, state, prescribed_motion)[:6]
 
@@ -220,6 +227,8 @@ def base_twist_from_momentum(system, state: State, momentum=None, *,
     ``V_b = A_b⁻¹ (P₀ − A_q q̇ − P_ξ)``. momentum : (6,) ``P₀ = [L; p]``, world frame about
     the origin, N·m·s and N·s (default zero, the free-floating case of Eq. 6).
     ``state.base_twist`` is ignored. Returns ``[ω; v]``, rad/s and m/s.
+    prescribed_motion : (n, 6), optional: the paper's ``ξ`` as in :func:`link_velocities`
+        (row k ``[ω; v]`` in link k's frame, rad/s and m/s).
     """
     f = _frames(system, state)
     if system.fixed_base:

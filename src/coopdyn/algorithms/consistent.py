@@ -1,7 +1,7 @@
 """Closure-consistent joint (and base) accelerations for a desired payload acceleration.
 
 Every arm must give its end-effector the acceleration the payload's motion implies
-(Eq. 16 differentiated): ``J_j ν̇ + J̇_j ν = W_j a_o + Ẇ_j v_o``. Fixed base: ``a_b = 0``;
+(the closure of Eq. 20): ``J_j ν̇ + J̇_j ν = W_j a_o + Ẇ_j v_o``. Fixed base: ``a_b = 0``;
 free-flying: ``a_b`` given; free-floating: ``a_b`` follows from the base row of the
 equations of motion under a known base wrench (Eq. 12 with Eq. 17–18),
 ``a_b = H_bb⁻¹ (f_b − C_b − H_bq q̈ − Bᵀ f_o)``, which leaves a linear system in ``q̈`` alone.

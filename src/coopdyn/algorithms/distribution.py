@@ -7,9 +7,10 @@ norm in the unit-consistent metric
 
 with each EE wrench about its own EE origin and ``r_j`` the grasp offset from the payload
 COM. Moments are weighed against forces by the grasp's own length scale ``ℓ`` (N² units
-throughout), at least :data:`~coopdyn.model.compile.GRASP_LENGTH_FLOOR`; ``ℓ²`` is a model constant (``system.grasp_length_sq``), since rotating the
-payload does not change the distances. The internal (squeeze) wrench is the ``Q``-orthogonal complement: the part
-of ``f_e`` in the null space of ``Wᵀ``.
+throughout), at least :data:`~coopdyn.model.compile.GRASP_LENGTH_FLOOR`; ``ℓ²`` is a model
+constant (``system.grasp_length_sq``), since rotating the payload does not change the
+distances. The internal (squeeze) wrench is the ``Q``-orthogonal complement: the part of
+``f_e`` in the null space of ``Wᵀ``.
 """
 
 from __future__ import annotations

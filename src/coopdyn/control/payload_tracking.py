@@ -30,12 +30,12 @@ class PayloadTracking:
     """Make the payload follow ``path`` (a :class:`PosePath`).
 
     bandwidth, attitude_bandwidth : closed-loop bandwidths (rad/s) of position and attitude.
-    squeeze : (m, 6) internal wrench set point ``[n; f]`` per grasp, N·m and N, in the
-        **payload** frame (e.g. ``±f`` along the line between two grasps); its null-space
-        part is applied. A number ``f`` (N) is :func:`radial_squeeze`: each EE pushes with
-        ``f`` toward the payload COM, as the scenario files' ``squeeze`` (applied as such
-        when the grasps are symmetric about the COM; otherwise only the pushes' internal
-        part, which differs from grasp to grasp).
+    squeeze : (m, 6) internal wrench set point ``[n; f]`` per grasp, N·m and N, about each
+        EE origin, in the **payload** frame (e.g. ``±f`` along the line between two grasps);
+        its null-space part is applied. A number ``f`` (N) is :func:`radial_squeeze`: each
+        EE pushes with ``f`` toward the payload COM, as the scenario files' ``squeeze``
+        (applied as such when the pushes sum to zero, as for grasps symmetric about the
+        COM; otherwise only their internal part, which differs from grasp to grasp).
     base_controller : for a free-flying base, a controller ``(t, state) -> (tau, base_wrench)``
         whose base wrench is applied and accounted for (e.g.
         :class:`~coopdyn.control.BaseStationKeeping`).

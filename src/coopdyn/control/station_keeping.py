@@ -27,6 +27,8 @@ class BaseStationKeeping:
         (to :class:`~coopdyn.State`'s tolerance; then normalised).
     initial_state : a :class:`~coopdyn.State` whose base pose is the default for either target.
     Either both targets or ``initial_state`` must be given.
+    bandwidth : closed-loop bandwidth (rad/s) of the position; attitude_bandwidth : of the
+        attitude (default: the same).
     """
 
     def __init__(self, system, target_position=None, target_quaternion=None, *,

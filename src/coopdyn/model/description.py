@@ -220,7 +220,8 @@ JointType = Literal["revolute", "prismatic"]
 class Link:
     """One link of a DH arm and the joint that moves it.
 
-    ``com`` (m) is in the link frame; ``inertia`` is about the COM in link axes.
+    ``mass`` (kg); ``com`` (m) is in the link frame; ``inertia`` (kg·m²) is about the COM in
+    link axes.
     """
 
     __pydantic_config__ = _STRICT
@@ -329,7 +330,8 @@ AnyArm = Annotated[Union[Annotated[Arm, Tag("dh-arm")], Annotated[UrdfArm, Tag("
 class Base:
     """The base (spacecraft bus). A fixed base ignores mass and inertia.
 
-    ``com`` (m) is in the base frame; ``inertia`` (kg·m²) is about the COM in base axes.
+    ``mass`` (kg); ``com`` (m) is in the base frame; ``inertia`` (kg·m²) is about the COM in
+    base axes.
     """
 
     __pydantic_config__ = _STRICT
@@ -354,7 +356,8 @@ class Base:
 
 @dataclass(frozen=True)
 class Grasp:
-    """Pose of arm ``arm``'s end-effector frame in the payload frame (m, rad)."""
+    """Pose of arm ``arm``'s end-effector frame in the payload frame: ``xyz`` (3,) m and URDF
+    roll-pitch-yaw ``rpy`` (3,) rad."""
 
     __pydantic_config__ = _STRICT
     arm: str
@@ -373,7 +376,8 @@ class Grasp:
 
 @dataclass(frozen=True)
 class Payload:
-    """The commonly held object. Its frame origin is its COM; inertia about the COM (kg·m²)."""
+    """The commonly held object: ``mass`` (kg), ``inertia`` about its COM (kg·m²), one grasp
+    per arm. Its frame origin is its COM."""
 
     __pydantic_config__ = _STRICT
     mass: float

@@ -21,11 +21,12 @@ How the chain is built:
   are lumped about the common COM: each ``<inertial>`` origin (xyz and rpy) is honoured, then
   the parallel-axis theorem. The links rigidly attached to ``root_link`` belong to the base:
   give their mass in the model file's ``base``.
-- A moving body whose lumped mass is zero is rejected, as a DH link of zero mass is (for the
-  last body the joint-space inertia would be singular; a massless body between two joints,
-  a universal joint's cross, is a restriction of coopdyn's). Massless links (no
-  ``<inertial>``, e.g. ``tool0`` or a TCP frame) are fine when attached by fixed joints. So is the last moving body when it has no inertia about its
-  joint's axis (a point mass on a revolute axis, say).
+- A moving body whose lumped mass is zero is rejected, as a DH link of zero mass is (for
+  the last body the joint-space inertia would be singular; a massless body between two
+  joints, a universal joint's cross, is a restriction of coopdyn's). Massless links (no
+  ``<inertial>``, e.g. ``tool0`` or a TCP frame) are fine when attached by fixed joints. So
+  is the last moving body when it has no inertia about its joint's axis (a point mass on a
+  revolute axis, say).
 - Each ``<inertial>`` must be positive semi-definite and keep the triangle inequality of its
   principal moments (to 1e-6 relative: printed values are rounded).
 - Limits: ``lower = upper`` (URDF's default ``0, 0``) means no position limit, and

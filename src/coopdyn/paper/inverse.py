@@ -63,7 +63,7 @@ def inverse_dynamics(cm: CompositeMatrices, qdd, ee_wrenches=None,
     else:                                                           # free-flying
         Vb_dot = argument("base_acc", base_acc, (6,))
         f_b = None
-    Vdot = cm.X_b @ Vb_dot + cm.Xdot_b @ cm.V_b + cm.X @ cm.Phi @ qdd + cm.zeta   # Eq. 8
+    Vdot = cm.X_b @ Vb_dot + cm.Xdot_b @ cm.V_b + cm.X @ cm.Phi @ qdd + cm.zeta   # after Eq. 8
     link_side = cm.D @ f_e + cm.M_q @ Vdot + cm.b
     f = cm.X.T @ link_side                                          # Eq. 10
     if f_b is None:

@@ -400,7 +400,8 @@ def render_frame(system, trajectory, index: int, path: str | Path, *, dpi: int =
     """Write the scene at trajectory row ``index`` (negative counts from the end) as a PNG.
 
     A row with a non-finite state (a fault) falls back to the last finite row before it.
-    ``FIGSIZE × dpi`` pixels (1200 × 900 by default). Returns the path.
+    ``FIGSIZE × dpi`` pixels (1200 × 900 by default); ``view`` = (elevation, azimuth) in deg,
+    as for :func:`animate`. Returns the path.
     """
     check_trajectory(system, trajectory)
     _check_options(dpi, view)
