@@ -46,7 +46,11 @@ class ForwardDynamics(Packed):
     ee_wrenches : (m, 6) ``[n; f]`` by each EE on the payload, world frame, about the EE
         origin, N·m and N (zeros without a payload).
     regular : False when the grasps over-constrain the arms; ``ee_wrenches`` is then the
-        least-norm choice among the wrenches that produce the same (unique) motion.
+        least-norm choice among the wrenches that produce the same (unique) motion. Also
+        False within about 1e-6 (in the grasp Jacobian's singular values) of such a
+        configuration: the directions below the pivot test are dropped there too, a
+        regularisation whose motion can differ from the exact, ill-conditioned one (whose
+        wrenches grow without bound as the singularity nears).
     """
 
     __slots__ = ()
