@@ -182,11 +182,9 @@ def _one_base_argument(what: str, base_acc, base_wrench) -> None:
 
 
 def _base_input(name: str, value, fixed_base: bool) -> np.ndarray:
-    """An optional base vector (6,), zero when None; checked as :func:`forward_dynamics`
-    checks its ``base_wrench`` (shape and type; NaN is the kernel's), and zero for a fixed
-    base, which ignores it."""
-    if value is None:
-        return _ZERO6
+    """A base vector (6,) given (the callers take None as zero inline, the hot case), checked
+    as :func:`forward_dynamics` checks its ``base_wrench`` (shape and type; NaN is the
+    kernel's); zero for a fixed base, which ignores it."""
     value = check_vector(name, value, 6, finite=False, read_only=True)
     return _ZERO6 if fixed_base else value
 
@@ -255,8 +253,9 @@ def inverse_dynamics(system, state: State, qdd, base_acc=None, internal_wrenches
     _one_base_argument("inverse_dynamics", base_acc, base_wrench)
     if internal_wrenches is not None:
         require_payload(system, "inverse_dynamics: internal_wrenches")
-    ab = _base_input("base_acc", base_acc, m.fixed_base)
-    known = _base_input("base_wrench", base_wrench, m.fixed_base)
+    ab = _ZERO6 if base_acc is None else _base_input("base_acc", base_acc, m.fixed_base)
+    known = _ZERO6 if base_wrench is None else _base_input("base_wrench", base_wrench,
+                                                            m.fixed_base)
     f_int = _ee(system, internal_wrenches, name="internal_wrenches", read_only=True)
     out = np.empty(m.n_joints + 12 * m.n_arms + 19)
     _INVERSE.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab, solve_base, known, f_int, out)
@@ -342,7 +341,7 @@ def rnea(system, state: State, qdd, base_acc=None, ee_wrenches=None) -> tuple[np
     check_state(system, state)
     m = system.model
     qdd = check_vector("qdd", qdd, m.n_joints, finite=False, read_only=True)
-    ab = _base_input("base_acc", base_acc, m.fixed_base)
+    ab = _ZERO6 if base_acc is None else _base_input("base_acc", base_acc, m.fixed_base)
     fb, tau, finite = _RNEA.call(m.bodies, m.arms, m.system, state._buffer, qdd, ab,
                                  _ee(system, ee_wrenches, read_only=True))
     if not finite:
