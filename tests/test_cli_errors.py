@@ -708,3 +708,19 @@ def test_joint_pd_gains_are_given_one_way(tmp_path):
     doc = short(controller={"type": "joint_pd", "kp": 100, "kd": 10, "bandwidth": 3})
     one_error_line(invoke("check", write(tmp_path / "s.yaml", doc)),
                    "controller.bandwidth: is unused when kp and kd are both given")
+
+
+def test_atomic_write_follows_links_and_refuses_what_is_no_file(tmp_path):
+    """Before: a symbolic link was replaced by a file, and so was a device node (/dev/full
+    became a regular file, as root; found by a helper)."""
+    from coopdyn.io import WriteError, atomic_write_text
+    real = tmp_path / "real.txt"
+    real.write_text("old")
+    link = tmp_path / "link.txt"
+    link.symlink_to(real)
+    atomic_write_text(link, "new")
+    assert link.is_symlink() and real.read_text() == "new"
+    (tmp_path / "folder").mkdir()
+    with pytest.raises(WriteError, match="exists and is not a regular file") as info:
+        atomic_write_text(tmp_path / "folder", "data")
+    assert info.value.filename == str(tmp_path / "folder")

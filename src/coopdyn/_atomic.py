@@ -8,6 +8,7 @@ umask (``0o644`` under the usual umask ``022``), not ``mkstemp``'s private ``0o6
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import tempfile
 from pathlib import Path
@@ -28,12 +29,18 @@ def temporary_names(path: str | Path) -> str:
 def atomic_write(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
     """Open a temporary file for writing; on success it replaces ``path`` atomically.
 
-    An OSError while writing becomes a :class:`WriteError` naming ``path``.
+    A symbolic link is followed: the file it points to is replaced, not the link. A path that
+    exists but is no regular file (a directory, a device such as ``/dev/full``) is refused,
+    since the rename would replace it. An OSError while writing becomes a
+    :class:`WriteError` naming ``path``.
     """
-    path = Path(path)
+    path = Path(path)                                 # named in errors, as the user gave it
+    target = Path(os.path.realpath(path))
+    if target.exists() and not target.is_file():
+        raise WriteError(errno.EEXIST, "exists and is not a regular file", str(path))
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     except OSError as err:
         raise _write_error(err, path) from err
     try:
@@ -42,7 +49,7 @@ def atomic_write(path: str | Path, mode: str = "w", **kwargs) -> Iterator[IO]:
             yield f
             f.flush()
             os.fsync(f.fileno())
-        os.replace(tmp, path)
+        os.replace(tmp, target)
     except BaseException as err:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
