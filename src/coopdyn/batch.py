@@ -128,6 +128,11 @@ def forward_dynamics_batch(system, base_position, base_quaternion, base_twist, q
     base_position (N, 3), base_quaternion (N, 4), base_twist (N, 6), q (N, n), qd (N, n),
     tau (N, n), base_wrench (N, 6) or None — the frames and units of :class:`~coopdyn.State`
     and :func:`~coopdyn.forward_dynamics`. A NaN or infinite input in any row raises ValueError.
+
+    The states are spread over Numba's threads (OpenMP where it is installed). Threads may
+    call it at once; but a process that has called it must not *fork* children that call
+    it (GNU OpenMP kills them, and a fork-based ``multiprocessing.Pool`` then waits for
+    ever): use the ``"spawn"`` or ``"forkserver"`` start method for such workers.
     """
     m = check_system(system)
     X = state_vectors(base_position, base_quaternion, base_twist, q, qd)

@@ -317,8 +317,8 @@ def close_grasps(system: cd.System, state: cd.State, field: str) -> tuple[cd.Sta
     try:
         state = cd.close_chain(system, state)
     except cd.ClosureError as err:
-        raise ModelError(f"the grasps do not close from this configuration ({_reason(err)})",
-                         field=field) from None
+        raise ModelError(f"the grasps do not close from this configuration ({_reason(err)}); "
+                         "give joint positions nearer a closed one", field=field) from None
     return state, Closure(before=before, after=closure_error(system, state))
 
 
