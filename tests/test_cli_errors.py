@@ -724,3 +724,19 @@ def test_atomic_write_follows_links_and_refuses_what_is_no_file(tmp_path):
     with pytest.raises(WriteError, match="exists and is not a regular file") as info:
         atomic_write_text(tmp_path / "folder", "data")
     assert info.value.filename == str(tmp_path / "folder")
+
+
+def test_check_warns_of_degrees_and_of_a_step_at_t0(tmp_path):
+    """A new user's slips, legal but likely mistakes (a helper who read only the docs)."""
+    model = yaml.safe_load(cd.examples.path("single_arm_servicer").read_text())
+    model["arms"][0]["links"][1]["dh"]["alpha"] = -90
+    r = invoke("check", write(tmp_path / "deg.yaml", model))
+    assert r.exit_code == 0, r.output
+    assert "warning: arms[0].links[1].dh.alpha: -90 rad is more than a turn" in r.stdout
+    step = short(controller={"type": "payload_tracking",
+                             "path": {"waypoints": [{"t": 0.0, "xyz": [0.1, 0, 0]}]}})
+    notes = build_scenario(step, tmp_path / "s.yaml").warnings
+    assert any(w.startswith("controller.path.waypoints[0]: a pose away from the start at t = 0")
+               for w in notes), notes
+    held = short(controller={"type": "payload_tracking", "path": {"waypoints": [{"t": 0.0}]}})
+    assert not [w for w in build_scenario(held, tmp_path / "h.yaml").warnings if "step" in w]

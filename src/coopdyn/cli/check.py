@@ -225,9 +225,10 @@ def scenario_lines(s: Scenario) -> list[str]:
 
 
 def warnings(system: cd.System, state: cd.State) -> list[str]:
-    """Things that do not stop a run but deserve a look: joints outside their position
-    limits, arms at a singular configuration (σ_min of their Jacobian below 1e-6)."""
-    out = []
+    """Things that do not stop a run but deserve a look: DH angles of more than a turn
+    (degrees given for radians?), joints outside their position limits, arms at a singular
+    configuration (σ_min of their Jacobian below 1e-6)."""
+    out = _dh_angle_warnings(system)
     b = system.model.bodies
     for i in np.flatnonzero((state.q < b["lower"]) | (state.q > b["upper"])):
         out.append(f"{system.joint_names[i]} starts outside its limits "
@@ -235,6 +236,19 @@ def warnings(system: cd.System, state: cd.State) -> list[str]:
     for arm, sigma in zip(system.arm_names, _sigma_min(system, state)):
         if sigma < 1e-6:
             out.append(f"arm {arm!r} starts at a singular configuration (σ_min {sigma:.2g})")
+    return out
+
+
+def _dh_angle_warnings(system: cd.System) -> list[str]:
+    """A DH ``alpha`` or ``theta`` beyond ±2π: legal, but far likelier degrees than radians."""
+    out = []
+    for a, arm in enumerate(system.description.arms):
+        for k, link in enumerate(getattr(arm, "links", ())):
+            for name in ("alpha", "theta"):
+                value = getattr(link.dh, name)
+                if abs(value) > 2 * np.pi:
+                    out.append(f"arms[{a}].links[{k}].dh.{name}: {value:g} rad is more than a "
+                               "turn: DH angles are in radians (degrees given?)")
     return out
 
 

@@ -149,9 +149,9 @@ def _check_storage(scenario: Scenario, field: str) -> None:
 
 
 def path_warnings(spec: schema.ScenarioFile) -> tuple[str, ...]:
-    """A waypoint after the end of the run (the path is cut short), an attitude change of more
-    than half a turn from the start or the previous waypoint (the path turns the short way),
-    a tolerance rk4 ignores: not errors."""
+    """A waypoint after the end of the run (the path is cut short), a step at t = 0, an
+    attitude change of more than half a turn from the start or the previous waypoint (the
+    path turns the short way), a tolerance rk4 ignores: not errors."""
     path, end = getattr(spec.controller, "path", None), spec.simulation.duration
     notes = []
     sim = spec.simulation
@@ -160,6 +160,11 @@ def path_warnings(spec: schema.ScenarioFile) -> tuple[str, ...]:
                      "rk4 takes fixed steps dt and ignores it (it is for rk45 and dop853)")
     if path is None:
         return tuple(notes)
+    first = path.waypoints[0]
+    if first.t == 0.0 and path.frame != "world" and (any(first.xyz) or any(first.rpy)):
+        notes.append("controller.path.waypoints[0]: a pose away from the start at t = 0 s is a "
+                     "step, which the controller meets at once; give it a later time to move "
+                     "there smoothly")
     late = [k for k, w in enumerate(path.waypoints) if w.t > end]
     if late:
         notes.append(f"controller.path.waypoints[{late[0]}]: t = {path.waypoints[late[0]].t:g} s "
