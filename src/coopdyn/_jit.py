@@ -49,14 +49,18 @@ def writable(folder: str | Path) -> bool:
         return False
 
 
+def _numba_user_cache() -> str:
+    """Numba's user-wide cache folder (its second choice, after ``__pycache__``)."""
+    from numba.misc.appdirs import AppDirs
+    return AppDirs(appname="numba", appauthor=False).user_cache_dir
+
+
 def fallback_cache_dir(can_write=writable) -> str | None:
     """Where Numba must cache when it can write neither beside the sources (``__pycache__``)
     nor in its user-wide cache (a read-only install run by a user without a home): a folder
     of the user's in the temporary directory. None when Numba has a place of its own;
     without one it refused to compile at all, and ``import coopdyn`` failed."""
-    from numba.misc.appdirs import AppDirs
-    if can_write(Path(__file__).parent / "__pycache__") or can_write(
-            AppDirs(appname="numba", appauthor=False).user_cache_dir):
+    if can_write(Path(__file__).parent / "__pycache__") or can_write(_numba_user_cache()):
         return None
     return os.path.join(tempfile.gettempdir(), f"coopdyn-numba-{getattr(os, 'getuid', str)()}")
 
@@ -68,11 +72,10 @@ if not numba.config.CACHE_DIR:           # NUMBA_CACHE_DIR, when set, is the use
 def cache_location(kernel) -> str:
     """Where the kernels are cached, in words (``kernel``: any of them, all are cached alike):
     beside the sources, or the folder that holds them."""
-    from numba.misc.appdirs import AppDirs
     folder = Path(kernel._cache._cache_path)
     if folder == Path(kernel.py_func.__code__.co_filename).parent / "__pycache__":
         return f"__pycache__ beside the sources in {Path(__file__).parent}"
-    return numba.config.CACHE_DIR or AppDirs(appname="numba", appauthor=False).user_cache_dir
+    return numba.config.CACHE_DIR or _numba_user_cache()
 
 jit = numba.njit(cache=True, nogil=True, error_model="numpy", fastmath=_MATH)
 """Decorator for every compiled kernel: no Python objects, cached on disk."""

@@ -192,14 +192,14 @@ def generalized_jacobian_state(bodies, arms, system, x):
     I_sys = np.empty((6, 6))
     rigid_inertia_matrix_into(mc[n], hc[n], Ic[n], I_sys)
     Y, ok = cholesky_solve_columns(I_sys, A[:, 6:])
+    Vb = np.empty(6)
     for k in range(n):
-        for row in range(6 * m):         # −J_b X_b⁻¹ Y[:, k]: Y's twist in base axes
-            t = 0.0
-            for a in range(3):
-                t += (Jb[row, a] * (Rb[0, a] * Y[0, k] + Rb[1, a] * Y[1, k] + Rb[2, a] * Y[2, k])
-                      + Jb[row, 3 + a] * (Rb[0, a] * Y[3, k] + Rb[1, a] * Y[4, k]
-                                          + Rb[2, a] * Y[5, k]))
-            Jq[row, k] -= t
+        for a in range(3):               # X_b⁻¹ Y[:, k] = −J_r[:, k]: Y's twist in base axes
+            Vb[a] = Rb[0, a] * Y[0, k] + Rb[1, a] * Y[1, k] + Rb[2, a] * Y[2, k]
+            Vb[3 + a] = Rb[0, a] * Y[3, k] + Rb[1, a] * Y[4, k] + Rb[2, a] * Y[5, k]
+        for row in range(6 * m):
+            Jq[row, k] -= (Jb[row, 0] * Vb[0] + Jb[row, 1] * Vb[1] + Jb[row, 2] * Vb[2]
+                           + Jb[row, 3] * Vb[3] + Jb[row, 4] * Vb[4] + Jb[row, 5] * Vb[5])
     return Jq, ok
 
 
