@@ -181,11 +181,12 @@ def _one_base_argument(what: str, base_acc, base_wrench) -> None:
                          "base_wrench (its motion is then solved under that thrust), not both")
 
 
-def _base_input(name: str, value, fixed_base: bool) -> np.ndarray:
+def _base_input(name: str, value, fixed_base: bool, *, finite: bool = False) -> np.ndarray:
     """A base vector (6,) given (the callers take None as zero inline, the hot case), checked
     as :func:`forward_dynamics` checks its ``base_wrench`` (shape and type; NaN is the
-    kernel's); zero for a fixed base, which ignores it."""
-    value = check_vector(name, value, 6, finite=False, read_only=True)
+    kernel's unless ``finite``, and never a fixed base's); zero for a fixed base, which
+    ignores it."""
+    value = check_vector(name, value, 6, finite=finite and not fixed_base, read_only=True)
     return _ZERO6 if fixed_base else value
 
 
@@ -290,13 +291,12 @@ def consistent_accelerations(system, state: State, payload_acc, base_acc=None, *
     _one_base_argument("consistent_accelerations", base_acc, base_wrench)
     m = system.model
     a_o = check_vector("payload_acc", payload_acc, 6, read_only=True)
-    finite = not m.fixed_base            # a fixed base checks them as its other calls do
-    ab = None if base_acc is None else check_vector("base_acc", base_acc, 6, finite=finite,
-                                                    read_only=True)
-    known = _ZERO6 if base_wrench is None else check_vector("base_wrench", base_wrench, 6,
-                                                             finite=finite, read_only=True)
-    if m.fixed_base:                     # and ignores them
-        mode, ab, known = _cons.FIXED, _ZERO6, _ZERO6
+    ab = None if base_acc is None else _base_input("base_acc", base_acc, m.fixed_base,
+                                                   finite=True)
+    known = _ZERO6 if base_wrench is None else _base_input("base_wrench", base_wrench,
+                                                            m.fixed_base, finite=True)
+    if m.fixed_base:
+        mode, ab = _cons.FIXED, _ZERO6
     elif ab is None:
         mode, ab = _cons.FREE_FLOATING, _ZERO6
     else:
