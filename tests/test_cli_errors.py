@@ -740,3 +740,11 @@ def test_check_warns_of_degrees_and_of_a_step_at_t0(tmp_path):
                for w in notes), notes
     held = short(controller={"type": "payload_tracking", "path": {"waypoints": [{"t": 0.0}]}})
     assert not [w for w in build_scenario(held, tmp_path / "h.yaml").warnings if "step" in w]
+
+
+def test_a_value_no_member_of_a_union_takes_says_what_it_got(tmp_path):
+    """Before: "controller.squeeze: must be a number or a list", without the value given."""
+    doc = short(controller={"type": "payload_tracking", "squeeze": "10",
+                            "path": {"waypoints": [{"t": 1.0}]}})
+    one_error_line(invoke("check", write(tmp_path / "s.yaml", doc)),
+                   "controller.squeeze: must be a number or a list (got the string '10')")

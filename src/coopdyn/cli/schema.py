@@ -18,7 +18,9 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError, model_validator
 
 from coopdyn.model.errors import ModelError, format_location
-from coopdyn.model.schema import INTERNAL_TAG, merge_missing, model_error, validate_strictly
+from coopdyn.model.schema import (
+    INTERNAL_TAG, given, merge_missing, model_error, validate_strictly,
+)
 from coopdyn.simulation.arguments import step_count
 
 Vec3 = tuple[float, float, float]
@@ -354,7 +356,8 @@ def _one_per_union(errors: list[dict]) -> list[dict]:
                     if tag == first]
         else:
             kinds = " or ".join(dict.fromkeys(_describe(tag) for _, tag in group))
-            out.append({"type": "union", "loc": base, "msg": f"must be {kinds}"})
+            got = given(group[0][0].get("input"))
+            out.append({"type": "union", "loc": base, "msg": f"must be {kinds} (got {got})"})
     return out
 
 

@@ -263,7 +263,7 @@ _KIND = {"float": "a number", "int": "a whole number", "bool": "true or false",
          "model": "a mapping (key: value)", "model_attributes": "a mapping (key: value)"}
 
 
-def _given(value) -> str:
+def given(value) -> str:
     """What the file gave, in its own words: ``true``, ``the string '500'``, ``a list``."""
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -283,7 +283,7 @@ def plain_message(error: dict) -> str:
     kind, ctx = error["type"], error.get("ctx") or {}
     base = kind.removesuffix("_type").removesuffix("_exact")
     if kind.endswith("_type") and base in _KIND:
-        return f"must be {_KIND[base]} (got {_given(error.get('input'))})"
+        return f"must be {_KIND[base]} (got {given(error.get('input'))})"
     if kind == "too_short":
         n = ctx.get("min_length", 1)
         return f"needs at least {n} item{'s' if n != 1 else ''}"
