@@ -748,3 +748,18 @@ def test_a_value_no_member_of_a_union_takes_says_what_it_got(tmp_path):
                             "path": {"waypoints": [{"t": 1.0}]}})
     one_error_line(invoke("check", write(tmp_path / "s.yaml", doc)),
                    "controller.squeeze: must be a number or a list (got the string '10')")
+
+
+def test_a_bad_option_is_one_error_line_too(capsys):
+    """Before: the parser's four-line Usage / Try / Error block."""
+    for argv, words in ((["run", "--duration", "0.01s"], "Invalid value for '--duration'"),
+                        (["run", "--bogus"], "No such option: --bogus"),
+                        (["check"], "Missing argument 'file'"),
+                        (["bogus"], "No such command 'bogus'")):
+        assert cli_app.main(argv) == EXIT_INPUT, argv
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ") and words in lines[0], lines
+        assert "-h' for help)" in lines[0]
+    assert cli_app.main([]) == EXIT_INPUT                   # no command: the help, as before
+    assert capsys.readouterr().err.startswith("Usage: coopdyn")
+    assert cli_app.main(["--version"]) == 0

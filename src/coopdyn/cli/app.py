@@ -334,15 +334,26 @@ def _listing(console: Console, what: str, folder: Path, names, default: str | No
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``coopdyn`` command: returns the exit code (130 and one line
-    ``interrupted`` on a Ctrl-C that no command caught, e.g. while options are read)."""
+    ``interrupted`` on a Ctrl-C that no command caught, e.g. while options are read; 2 and
+    one ``error:`` line for a bad option or argument, as for a bad file)."""
     try:
-        app(args=argv, prog_name="coopdyn")
+        code = app(args=argv, prog_name="coopdyn", standalone_mode=False)
+    except typer.TyperException as err:      # the parser's: a bad option or argument
+        ctx = getattr(err, "ctx", None)
+        where = ctx.command_path if ctx is not None else "coopdyn"
+        message = err.format_message() if hasattr(err, "format_message") else str(err)
+        if type(err).__name__ == "NoArgsIsHelpError":     # no command at all: the help
+            print(message, file=sys.stderr)
+        else:
+            stderr().print(f"error: {' '.join(message.split())} ('{where} -h' for help)",
+                           markup=False, style="bold red")
+        return EXIT_INPUT
     except SystemExit as exit_:
         return exit_.code if isinstance(exit_.code, int) else (0 if exit_.code is None else 1)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, typer.Abort):
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
-    return EXIT_OK
+    return code if isinstance(code, int) else EXIT_OK
 
 
 __all__ = ["EXIT_FAULT", "EXIT_INPUT", "EXIT_INTERNAL", "EXIT_INTERRUPTED", "EXIT_OK", "app",
