@@ -141,6 +141,9 @@ def test_a_batch_is_a_sequence_of_results(servicer):
             np.testing.assert_array_equal(got, want)
         assert batch[k].regular == batch.regular[k]
     np.testing.assert_array_equal(batch[-1].qdd, rows[-1].qdd)
+    for index in ([0, 2], np.array([True, False, True]), True, 1.0):
+        with pytest.raises(TypeError, match="a batch is indexed by a state number or a slice"):
+            batch[index]
     part = batch[1:]
     assert isinstance(part, cd.ForwardDynamicsBatch) and len(part) == N - 1
     np.testing.assert_array_equal(part.qdd, batch.qdd[1:])
@@ -291,3 +294,21 @@ def test_kernels_are_cached_even_where_numba_has_no_place_of_its_own(tmp_path):
     assert writable(tmp_path / "new")
     (tmp_path / "file").write_text("")
     assert not writable(tmp_path / "file" / "below")      # a file where the folder would be
+
+
+def test_the_fallback_cache_folder_is_private(tmp_path, monkeypatch):
+    """Numba unpickles its cache index: a shared-name folder that another user made first (or
+    anyone may write to) is not used; a fresh private one is (found by a helper)."""
+    import os
+    import tempfile
+
+    from coopdyn import _jit
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    planted = tmp_path / "coopdyn-numba-x"
+    planted.mkdir(mode=0o777)
+    os.chmod(planted, 0o777)
+    chosen = _jit._private_folder("coopdyn-numba-x")
+    assert chosen != str(planted) and os.stat(chosen).st_mode & 0o777 == 0o700
+    own = _jit._private_folder("coopdyn-numba-y")
+    assert own == str(tmp_path / "coopdyn-numba-y") and os.stat(own).st_mode & 0o077 == 0
+    assert _jit._private_folder("coopdyn-numba-y") == own          # kept across runs

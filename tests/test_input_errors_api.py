@@ -358,7 +358,8 @@ def test_ragged_joint_arrays_are_named(servicer):
     with pytest.raises(ValueError, match="^State.qd must be a vector of numbers"):
         cd.State(base_position=[0, 0, 0], base_quaternion=[0, 0, 0, 1], base_twist=[0] * 6,
                  q=[0.1, 0.2], qd=[[1, 2], [3]])
-    with pytest.raises(ValueError, match=r"^State.qd must have shape \(2,\) to match State.q"):
+    with pytest.raises(ValueError, match=r"^State.qd must have shape \(2,\) to match State.q, "
+                                         r"got \(1,\)"):
         cd.State(base_position=[0, 0, 0], base_quaternion=[0, 0, 0, 1], base_twist=[0] * 6,
                  q=[0.1, 0.2], qd=[1.0])
     with pytest.raises(ValueError, match="^State.q must be a vector of numbers"):

@@ -62,7 +62,23 @@ def fallback_cache_dir(can_write=writable) -> str | None:
     without one it refused to compile at all, and ``import coopdyn`` failed."""
     if can_write(Path(__file__).parent / "__pycache__") or can_write(_numba_user_cache()):
         return None
-    return os.path.join(tempfile.gettempdir(), f"coopdyn-numba-{getattr(os, 'getuid', str)()}")
+    return _private_folder(f"coopdyn-numba-{getattr(os, 'getuid', str)()}")
+
+
+def _private_folder(name: str) -> str:
+    """``name`` in the temporary directory, made ``0o700``, if it is the user's own and no one
+    else's to write (Numba unpickles its cache index: a folder another user planted would run
+    their code); otherwise a fresh private one (no cache across runs, but safe)."""
+    folder = os.path.join(tempfile.gettempdir(), name)
+    try:
+        os.makedirs(folder, mode=0o700, exist_ok=True)
+        st = os.lstat(folder)
+        mine = not hasattr(os, "getuid") or st.st_uid == os.getuid()
+        if mine and not os.path.islink(folder) and not st.st_mode & 0o077:
+            return folder
+    except OSError:
+        pass
+    return tempfile.mkdtemp(prefix=f"{name}-")
 
 
 if not numba.config.CACHE_DIR:           # NUMBA_CACHE_DIR, when set, is the user's choice

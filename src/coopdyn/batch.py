@@ -69,6 +69,8 @@ class ForwardDynamicsBatch(Packed):
         out, n, m = tuple.__iter__(self)
         if isinstance(index, slice):
             return ForwardDynamicsBatch(out[index], n, m)
+        if isinstance(index, (bool, np.bool_)) or not isinstance(index, (int, np.integer)):
+            raise TypeError(f"a batch is indexed by a state number or a slice, got {index!r}")
         return ForwardDynamics((out[index], n, m))
 
     def __iter__(self):

@@ -18,16 +18,17 @@ UNIT_QUATERNION_TOLERANCE = 1e-6
 _FIELDS = ("base_position", "base_quaternion", "base_twist", "q", "qd")
 
 
-def _vector(name: str, value, size: int | None) -> np.ndarray:
-    """``value`` as a float64 vector (a view when it already is one), its shape checked."""
+def _vector(name: str, value, size: int | None, why: str = "") -> np.ndarray:
+    """``value`` as a float64 vector (a view when it already is one), its shape checked
+    (``why`` the size is what it is, for the message)."""
     if value is None:
         raise ValueError(f"State.{name} is required")
     a = value if type(value) is np.ndarray and value.dtype is _F64 else float_array(value)
     if a is None:
         raise ValueError(f"State.{name} must be a vector of numbers, got {_not_real(value)}")
     if a.ndim != 1 or (size is not None and a.shape[0] != size):
-        raise ValueError(f"State.{name} must have shape ({'n' if size is None else size},), "
-                         f"got {a.shape}")
+        raise ValueError(f"State.{name} must have shape ({'n' if size is None else size},)"
+                         f"{why}, got {a.shape}")
     return a
 
 
@@ -62,9 +63,7 @@ class State:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         q = _vector("q", self.q, None)
         n = q.shape[0]
-        qd = _vector("qd", self.qd, None)
-        if qd.shape != (n,):
-            raise ValueError(f"State.qd must have shape ({n},) to match State.q, got {qd.shape}")
+        qd = _vector("qd", self.qd, n, " to match State.q")
         x = np.empty(13 + 2 * n)          # one buffer; the fields are views into it
         x[0:3] = _vector("base_position", self.base_position, 3)
         x[3:7] = _vector("base_quaternion", self.base_quaternion, 4)

@@ -333,9 +333,9 @@ def _listing(console: Console, what: str, folder: Path, names, default: str | No
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``coopdyn`` command: returns the exit code (130 and one line
-    ``interrupted`` on a Ctrl-C that no command caught, e.g. while options are read; 2 and
-    one ``error:`` line for a bad option or argument, as for a bad file)."""
+    """Entry point of the ``coopdyn`` command: returns the exit code (130 on a Ctrl-C that no
+    command caught, with one line ``interrupted`` where it reaches us; 2 and one ``error:``
+    line for a bad option or argument, as for a bad file)."""
     try:
         code = app(args=argv, prog_name="coopdyn", standalone_mode=False)
     except typer.TyperException as err:      # the parser's: a bad option or argument
