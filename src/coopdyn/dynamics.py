@@ -15,8 +15,6 @@ Frames (DESIGN.md): ``base_wrench`` ``[n; f]`` acts at the base origin in base c
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
 from coopdyn._jit import Entry
@@ -31,7 +29,9 @@ from coopdyn.algorithms import inverse as _id
 from coopdyn.algorithms import observables as _obs
 from coopdyn.algorithms import rnea as _rnea
 from coopdyn.algorithms.payload import grasp_map_into
-from coopdyn.state import State, check_state, check_vector, real_array, require_payload
+from coopdyn.state import (
+    State, check_state, check_vector, is_number, real_array, require_payload,
+)
 
 _NONE6 = np.zeros((0, 6))
 
@@ -151,8 +151,7 @@ def check_baumgarte(gains) -> tuple[float, float]:
         pair = tuple(gains)
     except TypeError:
         pair = ()
-    if len(pair) != 2 or not all(isinstance(g, numbers.Real) and not isinstance(g, (bool, np.bool_))
-                                 for g in pair):
+    if len(pair) != 2 or not all(is_number(g) for g in pair):
         raise ValueError(f"baumgarte must be a pair (k_p, k_d) of numbers, got {gains!r}")
     kp, kd = float(pair[0]), float(pair[1])
     if not (np.isfinite(kp) and np.isfinite(kd) and kp >= 0.0 and kd >= 0.0):

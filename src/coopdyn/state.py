@@ -190,12 +190,17 @@ def check_vector(name: str, value, size: int, *, finite: bool = True,
     return a
 
 
+def is_number(value) -> bool:
+    """A real number that is no bool (``True`` is an int to Python, not a number here)."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
 def check_positive(name: str, value, unit: str = "", *, zero: bool = False) -> float:
     """Boundary check of a scalar option: a real number, finite and > 0 (≥ 0 with ``zero``;
     ``unit`` follows it in the message, e.g. ``" (s)"``). TypeError for a non-number,
     ValueError otherwise."""
     bound = "≥ 0" if zero else "> 0"
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_number(value):
         raise TypeError(f"{name} must be a number {bound}{unit}, got {value!r}")
     if not (np.isfinite(value) and (value >= 0 if zero else value > 0)):
         raise ValueError(f"{name} must be finite and {bound}{unit}, got {value!r}")

@@ -9,7 +9,6 @@ ends), the position on the straight line and the orientation on the geodesic
 
 from __future__ import annotations
 
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +17,7 @@ from coopdyn._jit import jit
 from coopdyn.control._checks import as_array, check_poses
 from coopdyn.spatial import homogeneous, rpy_to_rotation, so3_log
 from coopdyn.spatial.rotation import so3_exp
+from coopdyn.state import is_number
 
 
 @jit
@@ -122,7 +122,7 @@ class PosePath:
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(pose (4, 4), twist (6,) [ω; v], acceleration (6,) [ω̇; a])`` at ``t`` (s), world:
         m; rad/s and m/s; rad/s² and m/s² (``v``, ``a`` of the pose's origin)."""
-        if isinstance(t, (bool, np.bool_)) or not isinstance(t, numbers.Real):
+        if not is_number(t):
             raise TypeError(f"PosePath.sample: t must be a number (s), got {t!r}")
         t = float(t)
         if t != t:

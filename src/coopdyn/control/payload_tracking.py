@@ -13,8 +13,6 @@ self-motion toward a posture: ``q̈_preferred = k_p,null (q_posture − q) − k
 
 from __future__ import annotations
 
-import numbers
-
 import numpy as np
 
 from coopdyn.control._checks import as_array
@@ -23,7 +21,7 @@ from coopdyn.control.path import PosePath
 from coopdyn.dynamics import consistent_accelerations, inverse_dynamics
 from coopdyn.kinematics import forward_kinematics, payload_twist
 from coopdyn.spatial import pose_error
-from coopdyn.state import require_payload
+from coopdyn.state import is_number, require_payload
 
 
 class PayloadTracking:
@@ -117,7 +115,7 @@ def radial_squeeze(system, force: float) -> np.ndarray:
     pulls); the system must have a payload."""
     if isinstance(force, np.ndarray) and force.ndim == 0:
         force = force.item()
-    if isinstance(force, (bool, np.bool_)) or not isinstance(force, numbers.Real):
+    if not is_number(force):
         raise TypeError(f"the squeeze force must be a number (N), got {force!r}")
     if not np.isfinite(force):
         raise ValueError(f"squeeze must be a finite force (N), got {force!r}")

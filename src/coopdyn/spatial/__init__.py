@@ -90,8 +90,8 @@ _SHAPES = {
 
 
 def _python_face(kernel, shapes):
-    names = kernel.py_func.__code__.co_varnames[:len(shapes)]
     signature = inspect.signature(kernel.py_func)
+    names = list(signature.parameters)
 
     @functools.wraps(kernel)
     def call(*args, **kwargs):

@@ -30,6 +30,7 @@ from PIL import Image
 
 import coopdyn as cd
 from coopdyn.io import atomic_write
+from coopdyn.state import is_number
 from coopdyn.viz import _geometry as geo
 from coopdyn.viz._common import (
     ARM_COLOURS, BASE_COLOUR, FAULT_COLOUR, INTERRUPT_COLOUR, PATH_COLOUR, PAYLOAD_COLOUR,
@@ -309,8 +310,8 @@ def _check_options(dpi, view) -> None:
 
 def _check_number(name: str, value, high: float = np.inf, kind=Real) -> None:
     """Raise ValueError unless ``value`` is a finite ``kind`` (not a bool), 0 < value ≤ ``high``."""
-    if not (isinstance(value, kind) and not isinstance(value, (bool, np.bool_))
-            and np.isfinite(value) and 0 < value <= high):
+    if not (is_number(value) and isinstance(value, kind) and np.isfinite(value)
+            and 0 < value <= high):
         bound = f"in (0, {high:g}]" if np.isfinite(high) else "> 0"
         raise ValueError(f"{name} must be a {'whole ' * (kind is Integral)}number {bound}, "
                          f"got {value!r}")
